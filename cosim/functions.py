@@ -1,0 +1,102 @@
+"""Function blocks that act on a connection: transport delay and measurement noise.
+
+A connection carries the source output sampled at each communication point
+t_k = k*h.  A block is specified by a small frozen dataclass (part of the
+system description) and instantiated for a run with :meth:`make`, which
+returns a callable taking the sample u_k and returning the value passed on.
+Blocks on one connection apply in the order listed.
+"""
+
+from dataclasses import dataclass
+from math import floor, isfinite, sqrt
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TransportDelay:
+    """Output u(t - delay), with u linear between samples and u(t < 0) = u(0).
+
+    Semantics: at t_k the block returns the source signal at t_k - delay,
+    linearly interpolated between the two neighbouring communication points
+    when the delay is not a multiple of the step.  Before t = 0 the history is
+    the initial value u(0) (the first sample), as in the reference solver.
+
+    Parameters
+    ----------
+    delay : float
+        Transport delay, s (>= 0).
+    """
+
+    delay: float
+
+    def __post_init__(self):
+        if not (isfinite(self.delay) and self.delay >= 0.0):
+            raise ValueError(f"delay must be finite and >= 0 s, got {self.delay!r}")
+
+    def make(self, step, n_steps):
+        return DelayLine(self.delay, step)
+
+
+class DelayLine:
+    """Runtime state of a :class:`TransportDelay` at a fixed step ``step`` (s)."""
+
+    def __init__(self, delay, step):
+        samples = delay / step
+        whole = floor(samples + 1e-9)
+        self.whole = whole
+        self.fraction = max(0.0, samples - whole) if samples - whole > 1e-9 else 0.0
+        self.size = whole + 2
+        self.buffer = None
+        self.count = 0
+
+    def __call__(self, value):
+        if self.buffer is None:
+            self.buffer = [value] * self.size  # history before t = 0 is u(0)
+        k, size = self.count, self.size
+        self.buffer[k % size] = value
+        newer = self.buffer[(k - self.whole) % size]
+        older = self.buffer[(k - self.whole - 1) % size]
+        self.count = k + 1
+        return newer + self.fraction * (older - newer)
+
+
+@dataclass(frozen=True)
+class GaussianNoise:
+    """Additive zero-mean Gaussian noise of a given variance, one draw per communication step.
+
+    The samples come from ``numpy.random.default_rng(seed)``, drawn for the
+    whole run when it starts, so a rerun with the same seed, step and length
+    is bit-identical.
+
+    Parameters
+    ----------
+    variance : float
+        Noise variance in the signal's unit squared (the paper: 1e-4 m^2 on z).
+    seed : int
+        Seed of the generator.
+    """
+
+    variance: float
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (isfinite(self.variance) and self.variance >= 0.0):
+            raise ValueError(f"noise variance must be finite and >= 0, got {self.variance!r}")
+
+    def make(self, step, n_steps):
+        rng = np.random.default_rng(self.seed)
+        return NoiseSource(rng.normal(0.0, sqrt(self.variance), n_steps + 1).tolist())
+
+
+class NoiseSource:
+    """Runtime state of a :class:`GaussianNoise`: adds the k-th pre-drawn sample at step k."""
+
+    def __init__(self, samples):
+        self.samples = samples
+        self.count = 0
+
+    def __call__(self, value):
+        noisy = value + self.samples[self.count]
+        self.count += 1
+        return noisy

@@ -1,0 +1,55 @@
+"""Summary metrics of a run (the keys of summary.json)."""
+
+from math import isfinite
+
+import numpy as np
+
+
+def step_metrics(t, z):
+    """Overshoot (%) and 2 % settling time (s) of z(t), as MATLAB's ``stepinfo``.
+
+    Uses python-control's ``step_info`` on the response data with the final
+    sample as the steady-state value and SettlingTimeThreshold = 0.02, the
+    definitions the paper's tables used (reference-notes section 2).
+    """
+    import control
+
+    info = control.step_info(z, t, SettlingTimeThreshold=0.02)
+    return info["Overshoot"], info["SettlingTime"]
+
+
+def flap_amplitude(t, phi, frequency, cycles=20):
+    """Half the peak-to-peak of phi per flapping cycle, averaged over the last ``cycles`` cycles, rad.
+
+    Returns NaN when the trace is shorter than ``cycles`` cycles.
+    """
+    period = 1.0 / frequency
+    end = t[-1]
+    if end - t[0] < cycles * period:
+        return float("nan")
+    halves = []
+    for i in range(cycles):
+        window = (t > end - (i + 1) * period) & (t <= end - i * period)
+        halves.append(0.5 * (phi[window].max() - phi[window].min()))
+    return float(np.mean(halves))
+
+
+def summarize(result, frequency):
+    """The summary dict of a :class:`~cosim.execution.RunResult`."""
+    t, z = result.column("time"), result.column("z")
+    finite = np.isfinite(z)
+    overshoot = settling = float("nan")
+    if result.status == "ok" and len(t) > 2 and z[-1] != 0.0:
+        overshoot, settling = step_metrics(t, z)
+    summary = {
+        "final_z": float(z[-1]) if len(z) else None,
+        "peak_z": float(np.max(z[finite])) if finite.any() else None,
+        "overshoot_pct": overshoot,
+        "settling_time_s": settling,
+        "flap_amplitude_rad": flap_amplitude(t, result.column("phi"), frequency) if len(t) else None,
+        "wall_time_s": result.wall_time_s,
+        "steps": result.steps,
+        "status": result.status,
+        "message": result.message,
+    }
+    return {k: (v if not isinstance(v, float) or isfinite(v) else None) for k, v in summary.items()}

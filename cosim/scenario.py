@@ -1,0 +1,267 @@
+"""Scenarios: the user-facing description of one run, and the system it becomes.
+
+A :class:`Scenario` holds the options of ``hoverfmu run`` (also readable from
+a TOML file).  :func:`resolve` turns it into the parameter dicts of the plant
+and the controller, which both the co-simulation (:func:`build_system`) and
+the reference solver (``cosim.reference``) use, so the two always simulate
+the same case.
+"""
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from math import isfinite
+
+from cosim import paper
+from cosim.functions import GaussianNoise, TransportDelay
+from cosim.system import Component, Connection, SystemDescription
+from fmus.build import model_class
+from fmus.common import physics
+from fmus.common.species import COEFFICIENT_SETS, OBJECTIVES, SPECIES, species_parameters
+
+CONTROLLERS = ("es", "pid", "open-loop")
+WIRINGS = ("harmonic", "tau")
+PID_GAIN_SETS = ("hand", "ga")
+DEFAULT_STEP = 2e-3
+"""Default communication step, s: the largest tried that keeps every species
+within 0.1 % of the reference with the harmonic wiring (README, Accuracy)."""
+Z_BOUND = 1e3
+"""A run whose |z| exceeds this (m) is declared diverged."""
+
+MODEL_OF = {"plant": "FlappingPlant", "es": "EsController", "open-loop": "EsController",
+            "pid": "PidController"}
+HARMONIC_INPUTS = ("tau_bias", "tau_sin", "tau_cos")
+PLANT_COLUMNS = ("z", "w", "phi", "phi_dot", "w_dot", "lift_to_weight")
+CONTROLLER_COLUMNS = {"es": ("tau", "tau_hat", "J"), "open-loop": ("tau", "tau_hat", "J"),
+                      "pid": ("tau", "U", "e")}
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario option; the message is one line meant for the user."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run.  Times in s, w0 in m/s, noise variance in m^2 (on z).
+
+    ``params`` overrides FMU parameters: ``{"plant.kd1": 0.03, "K": 5000}``; a
+    bare name must belong to exactly one of plant and controller.
+    ``pid_gains`` selects the published PID gains: ``"hand"`` (hawkmoth only,
+    paper section III.C) or ``"ga"`` (tab:PID_gains); None picks hand for
+    hawkmoth and ga otherwise.
+    """
+
+    species: str = "hawkmoth"
+    coefficients: str = "default"
+    controller: str = "es"
+    objective: str = "z2"
+    w0: float = 0.2
+    t_end: float = 10.0
+    step: float = DEFAULT_STEP
+    delay: float = 0.0
+    noise_var: float = 0.0
+    seed: int = 0
+    wiring: str = "harmonic"
+    record_every: int = 1
+    pid_gains: str | None = None
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        _check_choice("species", self.species, SPECIES)
+        _check_choice("coefficients", self.coefficients, COEFFICIENT_SETS)
+        _check_choice("controller", self.controller, CONTROLLERS)
+        _check_choice("objective", self.objective, OBJECTIVES)
+        _check_choice("wiring", self.wiring, WIRINGS)
+        if self.pid_gains is not None:
+            _check_choice("pid_gains", self.pid_gains, PID_GAIN_SETS)
+        for name in ("w0", "t_end", "step", "delay", "noise_var"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not isfinite(value):
+                raise ScenarioError(f"{name} must be a finite number, got {value!r}")
+        if self.t_end <= 0:
+            raise ScenarioError(f"t_end must be > 0 s, got {self.t_end!r}")
+        if self.step <= 0:
+            raise ScenarioError(f"step must be > 0 s, got {self.step!r}")
+        if self.step > self.t_end:
+            raise ScenarioError(f"step ({self.step!r} s) must not exceed t_end ({self.t_end!r} s)")
+        if self.delay < 0:
+            raise ScenarioError(f"delay must be >= 0 s, got {self.delay!r}")
+        if self.noise_var < 0:
+            raise ScenarioError(f"noise_var must be >= 0, got {self.noise_var!r}")
+        for name in ("seed", "record_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ScenarioError(f"{name} must be an integer, got {value!r}")
+        if self.record_every < 1:
+            raise ScenarioError(f"record_every must be >= 1, got {self.record_every!r}")
+        if self.seed < 0:
+            raise ScenarioError(f"seed must be >= 0, got {self.seed!r}")
+        steps = self.t_end / self.step
+        if abs(steps - round(steps)) > 1e-9 * steps:
+            raise ScenarioError(f"t_end ({self.t_end!r} s) must be a whole number of steps ({self.step!r} s)")
+        if not isinstance(self.params, dict):
+            raise ScenarioError("params must be a table of NAME = VALUE")
+        resolve(self)  # reject unknown or invalid --param values now
+
+    def to_dict(self):
+        return asdict(self)
+
+    def with_options(self, **options):
+        """A copy with the given fields replaced (None values are ignored)."""
+        return replace(self, **{k: v for k, v in options.items() if v is not None})
+
+
+def _check_choice(name, value, choices):
+    if value not in choices:
+        raise ScenarioError(f"unknown {name} {value!r}; choose one of {', '.join(choices)}")
+
+
+def load_scenario(path, **overrides):
+    """Read a TOML scenario file; ``overrides`` (CLI flags) win over its values."""
+    try:
+        with open(path, "rb") as handle:
+            table = tomllib.load(handle)
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ScenarioError(f"malformed scenario file {path}: {error}") from None
+    except OSError as error:
+        raise ScenarioError(f"cannot read scenario file {path}: {error.strerror}") from None
+    known = {f.name for f in fields(Scenario)}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ScenarioError(f"unknown option(s) in {path}: {', '.join(unknown)}")
+    params = dict(table.get("params", {}))
+    params.update(overrides.pop("params", None) or {})
+    table.update({k: v for k, v in overrides.items() if v is not None})
+    table["params"] = params
+    try:
+        return Scenario(**table)
+    except TypeError as error:
+        raise ScenarioError(f"invalid scenario file {path}: {error}") from None
+
+
+# --- parameters -------------------------------------------------------------
+
+def _pid_gains(scenario):
+    gains = scenario.pid_gains or ("hand" if scenario.species == "hawkmoth" else "ga")
+    if gains == "hand":
+        if scenario.species != "hawkmoth":
+            raise ScenarioError(f"no hand-tuned PID gains are published for {scenario.species}; "
+                                "use pid_gains = 'ga'")
+        return paper.HAND_TUNED_PID
+    return paper.GA_PID_GAINS[scenario.species]
+
+
+def _defaults(scenario):
+    """Plant and controller parameters before the user's ``params``."""
+    s = species_parameters(scenario.species, scenario.coefficients)
+    plant = dict(kd1=s["kd1"], kL=s["kL"], kd2=s["kd2"], kd3=s["kd3"], f=s["f"], g=physics.G,
+                 z0=0.0, phi0=0.0, w0=float(scenario.w0), phi_dot0=0.0, smooth_n=0.0,
+                 max_substep=1e-4)
+    if scenario.controller == "es":
+        a, K = s[f"a_{scenario.objective}"], s[f"K_{scenario.objective}"]
+        controller = dict(a=a, K=K, f=s["f"], objective=scenario.objective, extrapolate=True,
+                          tau_hat0=0.0)
+    elif scenario.controller == "open-loop":
+        # Open loop = ES with K = 0 at the trim flapping-rate amplitude (reference-notes s. 3).
+        controller = dict(a=physics.trim_rate_amplitude(s["kL"]), K=0.0, f=s["f"], objective="z2",
+                          extrapolate=True, tau_hat0=0.0)
+    else:
+        kp, ki, kd = _pid_gains(scenario)
+        controller = dict(kp=kp, ki=ki, kd=kd, z_desired=0.1, I_F=s["I_F"], f=s["f"], U0=0.0,
+                          extrapolate=True)
+    return plant, controller
+
+
+def _declared(model):
+    return {v.name: v for v in model_class(model).VARIABLES if v.causality == "parameter"}
+
+
+def _convert(name, value, start):
+    """Check a user value against the declared type of the parameter."""
+    if isinstance(start, bool):
+        if isinstance(value, str) and value.lower() in ("true", "false", "1", "0"):
+            return value.lower() in ("true", "1")
+        if isinstance(value, bool):
+            return value
+        raise ScenarioError(f"parameter {name} must be true or false, got {value!r}")
+    if isinstance(start, str):
+        return str(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"parameter {name} must be a number, got {value!r}") from None
+    if isinstance(value, bool) or not isfinite(number):
+        raise ScenarioError(f"parameter {name} must be a finite number, got {value!r}")
+    return number
+
+
+def resolve(scenario):
+    """(plant parameters, controller parameters) for a scenario, overrides applied."""
+    plant, controller = _defaults(scenario)
+    targets = {"plant": (plant, _declared("FlappingPlant")),
+               "controller": (controller, _declared(MODEL_OF[scenario.controller]))}
+    for name, value in scenario.params.items():
+        if "." in name:
+            component, _, variable = name.partition(".")
+            if component not in targets or variable not in targets[component][1]:
+                raise ScenarioError(f"unknown parameter {name!r}")
+            owners = [component]
+        else:
+            variable = name
+            owners = [c for c, (_, declared) in targets.items() if variable in declared]
+            if not owners:
+                raise ScenarioError(f"unknown parameter {name!r}")
+            if len(owners) > 1:
+                raise ScenarioError(f"parameter {name!r} is ambiguous; write plant.{name} or controller.{name}")
+        values, declared = targets[owners[0]]
+        values[variable] = _convert(name, value, declared[variable].start)
+    _check_with_model("FlappingPlant", plant)
+    _check_with_model(MODEL_OF[scenario.controller], controller)
+    return plant, controller
+
+
+def _check_with_model(model, parameters):
+    """Run the FMU's own parameter checks in Python, so the reference rejects what the FMU would."""
+    from fmus.common.fmi import FmuError
+
+    instance = model_class(model)(instance_name="check")
+    for name, value in parameters.items():
+        setattr(instance, name, value)
+    try:
+        instance.validate()
+    except FmuError as error:
+        raise ScenarioError(str(error).split(": ", 1)[-1]) from None
+
+
+# --- system -----------------------------------------------------------------
+
+def feedback_variable(scenario):
+    """The plant output the controller measures: z, or w_dot for ES with J = wdot^2."""
+    return "w_dot" if scenario.controller == "es" and scenario.objective == "wdot2" else "z"
+
+
+def trace_columns(scenario):
+    """Columns of trace.csv after time, identical for co-simulation and reference."""
+    return PLANT_COLUMNS + CONTROLLER_COLUMNS[scenario.controller] + ("sensed",)
+
+
+def build_system(scenario):
+    """The :class:`SystemDescription` of a scenario: plant, controller, wiring, blocks."""
+    plant, controller = resolve(scenario)
+    feedback = feedback_variable(scenario)
+    blocks = []
+    if scenario.delay > 0:
+        blocks.append(TransportDelay(float(scenario.delay)))
+    if scenario.noise_var > 0:
+        blocks.append(GaussianNoise(float(scenario.noise_var), scenario.seed))
+    actuation = HARMONIC_INPUTS if scenario.wiring == "harmonic" else ("tau",)
+    connections = (Connection(f"plant.{feedback}", f"controller.{feedback}", tuple(blocks)),) + tuple(
+        Connection(f"controller.{v}", f"plant.{v}") for v in actuation)
+    observed = {c: f"plant.{c}" for c in PLANT_COLUMNS}
+    observed.update({c: f"controller.{c}" for c in CONTROLLER_COLUMNS[scenario.controller]})
+    observed["sensed"] = f"controller.{feedback}"
+    return SystemDescription(
+        components=(Component("plant", "FlappingPlant", plant),
+                    Component("controller", MODEL_OF[scenario.controller], controller)),
+        connections=connections, observed=observed, bounds={"plant.z": Z_BOUND})

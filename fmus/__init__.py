@@ -1,0 +1,1 @@
+"""The hoverfmu FMUs: one folder per model, shared plumbing and equations in ``common``."""

@@ -1,0 +1,110 @@
+"""Build the hoverfmu FMUs with pythonfmu and complete their model descriptions.
+
+Each FMU packs its model file, the shared ``fmus/common`` package (equations,
+species data, FMI plumbing) and pythonfmu's own Python files, so it imports
+nothing from this repository at run time.  pythonfmu 0.7 writes no units, so
+the model description is completed here from each model's ``VARIABLES`` table:
+a ``unit`` on every physical Real and the matching ``UnitDefinitions``.
+"""
+
+import importlib
+import os
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+from pythonfmu.builder import FmuBuilder
+
+from fmus.common.fmi import UNITS
+
+FMUS_DIR = Path(__file__).resolve().parent
+MODELS = {
+    # model name: (folder, module path)
+    "FlappingPlant": ("plant", "fmus.plant.FlappingPlant"),
+    "EsController": ("es_controller", "fmus.es_controller.EsController"),
+    "PidController": ("pid_controller", "fmus.pid_controller.PidController"),
+}
+FMU_OPTIONS = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+
+
+def model_class(name):
+    """The Python class of a model, for its ``VARIABLES`` table."""
+    module = importlib.import_module(MODELS[name][1])
+    return getattr(module, name)
+
+
+def _stage_common(stage):
+    """Copy the shared package to stage/fmus so the FMU imports it as ``fmus.common``."""
+    package = stage / "fmus"
+    (package / "common").mkdir(parents=True)
+    shutil.copy2(FMUS_DIR / "__init__.py", package / "__init__.py")
+    for source in (FMUS_DIR / "common").glob("*.py"):
+        shutil.copy2(source, package / "common" / source.name)
+    return package
+
+
+def _complete_description(description_xml, variables):
+    """Return the model description with units, UnitDefinitions and InitialUnknowns."""
+    root = ElementTree.fromstring(description_xml)
+    units = {v.name: v.unit for v in variables if v.unit}
+    for scalar in root.iter("ScalarVariable"):
+        unit = units.get(scalar.get("name"))
+        real = scalar.find("Real")
+        if unit and real is not None:
+            real.set("unit", unit)
+    used = sorted(set(units.values()))
+    definitions = ElementTree.Element("UnitDefinitions")
+    for name in used:
+        unit = ElementTree.SubElement(definitions, "Unit", name=name)
+        ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
+    # Schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+    position = list(root).index(root.find("CoSimulation")) + 1
+    root.insert(position, definitions)
+    # Outputs are 'calculated' at initialization, so FMI 2.0 wants them listed here too.
+    structure = root.find("ModelStructure")
+    outputs = structure.find("Outputs")
+    if outputs is not None and structure.find("InitialUnknowns") is None:
+        initial = ElementTree.SubElement(structure, "InitialUnknowns")
+        for unknown in outputs:
+            ElementTree.SubElement(initial, "Unknown", index=unknown.get("index"))
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _rewrite_description(fmu_path, variables):
+    """Replace modelDescription.xml inside the FMU archive (atomically)."""
+    tmp = fmu_path.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(fmu_path) as source, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as target:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = _complete_description(data, variables)
+            target.writestr(item.filename, data)
+    os.replace(tmp, fmu_path)
+
+
+def build_fmu(name, out_dir):
+    """Build one FMU into ``out_dir``; return its path (written atomically)."""
+    if name not in MODELS:
+        raise KeyError(f"unknown FMU {name!r}; choose one of {', '.join(MODELS)}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    folder, _ = MODELS[name]
+    script = FMUS_DIR / folder / f"{name}.py"
+    with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
+        staged = _stage_common(Path(tmp))
+        built = Path(FmuBuilder.build_FMU(script, dest=Path(tmp) / "out", project_files=[staged],
+                                          **FMU_OPTIONS))
+        _rewrite_description(built, model_class(name).VARIABLES)
+        target = out_dir / f"{name}.fmu"
+        partial = target.with_suffix(".fmu.part")
+        shutil.move(str(built), str(partial))
+        os.replace(partial, target)
+    return target
+
+
+def build_all(out_dir):
+    """Build every FMU into ``out_dir``; return {name: path}."""
+    return {name: build_fmu(name, out_dir) for name in MODELS}

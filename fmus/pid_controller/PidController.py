@@ -1,0 +1,94 @@
+"""PidController: PID on the flapping amplitude (equations in fmus/common/physics.py)."""
+
+from math import pi
+
+from fmus.common import physics
+from fmus.common.fmi import HoverSlave, Var
+from fmus.common.species import HAWKMOTH
+
+H = HAWKMOTH
+
+HAND_TUNED_GAINS = (3.66e-3, 2.936e-3, 2.00e-3)
+"""Hawkmoth (kp, ki, kd) derived by hand in the paper (section III.C)."""
+
+
+class PidController(HoverSlave):
+    """PID on the flapping amplitude: U = U0 + kp*e + ki*int(e) + kd*de/dt, e = z - z_desired, tau = (U/I_F)*cos(Omega*t).
+
+    de/dt comes from the sampled error (backward differences).  With extrapolate
+    on, U over the coming step is its mean under a quadratic extrapolation of e
+    through the last three samples.
+    """
+
+    VARIABLES = (
+        Var("kp", "parameter", HAND_TUNED_GAINS[0], "N", "Proportional gain (N.m of U per m of error)"),
+        Var("ki", "parameter", HAND_TUNED_GAINS[1], "N/s", "Integral gain"),
+        Var("kd", "parameter", HAND_TUNED_GAINS[2], "N.s", "Derivative gain"),
+        Var("z_desired", "parameter", 0.1, "m", "Altitude set point"),
+        Var("I_F", "parameter", H["I_F"], "kg.m2", "Wing flapping moment of inertia (actuation is U/I_F)"),
+        Var("f", "parameter", H["f"], "Hz", "Flapping frequency, Omega = 2*pi*f"),
+        Var("U0", "parameter", 0.0, "N.m", "Feed-forward flapping amplitude"),
+        Var("extrapolate", "parameter", True, None, "Hold U over a step at its mean under a quadratic extrapolation of the sampled error"),
+        Var("z", "input", 0.0, "m", "Measured altitude"),
+        Var("tau", "output", 0.0, "rad/s2", "Actuation at the current time (for a zero-order-hold wiring)"),
+        Var("tau_bias", "output", 0.0, "rad/s2", "Exact actuation over the coming step: constant part (always 0)"),
+        Var("tau_sin", "output", 0.0, "rad/s2", "Exact actuation over the coming step: sin(Omega*t) amplitude (always 0)"),
+        Var("tau_cos", "output", 0.0, "rad/s2", "Exact actuation over the coming step: cos(Omega*t) amplitude, U/I_F"),
+        Var("U", "output", 0.0, "N.m", "Flapping amplitude at the current time"),
+        Var("e", "output", 0.0, "m", "Error z - z_desired"),
+        Var("e_integral", "output", 0.0, "m.s", "Integral of the error"),
+    )
+    INTERNAL_STATE = ("_omega", "_e_history", "_h_previous")
+
+    def validate(self):
+        self.require(self.I_F > 0.0, f"I_F = {self.I_F!r} kg.m2 must be > 0")
+        self.require(self.f > 0.0, f"f = {self.f!r} Hz must be > 0")
+
+    def initialize(self):
+        self._omega = 2.0 * pi * self.f
+        self.e_integral = 0.0
+        self._e_history = []  # the last two sampled errors, newest first
+        self._h_previous = None
+
+    def _error_polynomial(self):
+        """e now, and the slope and curvature of the samples: e(s) ~ e + d1*s + c*(s^2 + h*s)/2.
+
+        d1 is the backward difference (the slope at t - h/2) and c the second
+        difference; both are 0 until enough samples exist.
+        """
+        e = self.z - self.z_desired
+        h, history = self._h_previous, self._e_history
+        d1 = (e - history[0]) / h if history else 0.0
+        c = (d1 - (history[0] - history[1]) / h) / h if len(history) > 1 else 0.0
+        return e, d1, c, h or 0.0
+
+    def _rate_now(self):
+        e, d1, c, h = self._error_polynomial()
+        return e, d1 + 0.5 * c * h
+
+    def _means_over_step(self, h):
+        """Mean of e, int(e) and de/dt over a coming step of length h."""
+        e, d1, c, _ = self._error_polynomial()
+        if not self.extrapolate:
+            return e, self.e_integral, d1
+        e_mean = e + 0.5 * h * d1 + 5.0 / 12.0 * c * h * h
+        integral_mean = self.e_integral + 0.5 * h * e + h * h * d1 / 6.0
+        return e_mean, integral_mean, d1 + c * h
+
+    def step(self, t, h):
+        e_mean = self._means_over_step(h)[0]
+        self.e_integral += h * e_mean
+        self._e_history = [self.z - self.z_desired] + self._e_history[:1]
+        self._h_previous = h
+
+    def update_outputs(self):
+        e, e_dot = self._rate_now()
+        self.e = e
+        self.U = physics.pid_amplitude(e, self.e_integral, e_dot, self.kp, self.ki, self.kd, self.U0)
+        self.tau = physics.pid_torque(self.time, self.U, self.I_F, self._omega)
+        e_mean, integral_mean, rate_mean = self._means_over_step(self._h_previous or 0.0)
+        U_step = physics.pid_amplitude(e_mean, integral_mean, rate_mean, self.kp, self.ki, self.kd, self.U0)
+        self.tau_bias, self.tau_sin, self.tau_cos = 0.0, 0.0, U_step / self.I_F
+
+    def state_values(self):
+        return (self.e_integral,)
