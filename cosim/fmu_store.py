@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pythonfmu
 
-from fmus.build import FMUS_DIR, MODELS, build_all
+from fmus.build import FMUS_DIR, MODELS, build_all_isolated
 
 
 def source_hash():
@@ -44,7 +44,7 @@ def fmu_paths(directory=None):
         folder.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix="building-", dir=folder.parent))
         try:
-            build_all(staging)
+            build_all_isolated(staging)
             try:
                 os.replace(staging, folder)
             except OSError:  # another process finished first

@@ -130,8 +130,10 @@ def load_scenario(path, **overrides):
     unknown = sorted(set(table) - known)
     if unknown:
         raise ScenarioError(f"unknown option(s) in {path}: {', '.join(unknown)}")
-    params = dict(table.get("params", {}))
-    params.update(overrides.pop("params", None) or {})
+    params = table.get("params", {})
+    if not isinstance(params, dict):
+        raise ScenarioError(f"invalid scenario file {path}: params must be a table of NAME = VALUE")
+    params = {**params, **(overrides.pop("params", None) or {})}
     table.update({k: v for k, v in overrides.items() if v is not None})
     table["params"] = params
     try:

@@ -108,3 +108,29 @@ def build_fmu(name, out_dir):
 def build_all(out_dir):
     """Build every FMU into ``out_dir``; return {name: path}."""
     return {name: build_fmu(name, out_dir) for name in MODELS}
+
+
+def build_all_isolated(out_dir):
+    """:func:`build_all` in a child interpreter; return {name: path}.
+
+    pythonfmu's builder imports each model module under its bare name and
+    leaves it in ``sys.modules``; a process that later loads the FMUs would
+    share those modules with pythonfmu's runtime, which has been seen to
+    corrupt the heap at exit.  Building in a child process keeps the two apart.
+    """
+    import subprocess
+    import sys
+
+    out_dir = Path(out_dir)
+    result = subprocess.run([sys.executable, "-m", "fmus.build", str(out_dir)],
+                            capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"building the FMUs failed: {result.stderr.strip().splitlines()[-1:]}")
+    return {name: out_dir / f"{name}.fmu" for name in MODELS}
+
+
+if __name__ == "__main__":
+    import sys
+
+    for model, path in build_all(sys.argv[1]).items():
+        print(f"{model}: {path}")

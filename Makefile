@@ -1,0 +1,34 @@
+# Quickstart: `make demo` and `make test`; each sets up .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+OUT := out
+
+.PHONY: setup demo test bench verify-all clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/hoverfmu build --out $(OUT)/fmus
+	$(BIN)/hoverfmu run --species hawkmoth --controller es --objective z2 --w0 0.2 --t-end 10 \
+		--fmu-dir $(OUT)/fmus --out $(OUT)/demo
+	@echo "demo: $(OUT)/demo/trace.csv, $(OUT)/demo/summary.json, $(OUT)/demo/plot.png"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_cosim.py
+
+verify-all: $(STAMP)
+	$(BIN)/python benchmarks/accuracy.py
+
+clean:
+	rm -rf $(OUT) .pytest_cache

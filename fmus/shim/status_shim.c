@@ -1,0 +1,551 @@
+/*
+ * status_shim.c: an FMI 2.0 co-simulation binary placed in front of
+ * pythonfmu 0.7's binary, so that a call which logged an error returns
+ * fmi2Error.
+ *
+ * Why: pythonfmu's binary can only return fmi2OK, fmi2Discard (do_step
+ * returned False) or fmi2Fatal (a Python exception, after which it has
+ * already released the Python model).  The hoverfmu models therefore never
+ * raise; they log an fmi2Error message and return normally.  This shim
+ *   - loads the real binary, <own name without .so>_pythonfmu.so, from its
+ *     own directory and forwards every FMI function to it;
+ *   - always instantiates it with loggingOn = fmi2True (pythonfmu drops every
+ *     message otherwise) and filters by the importer's flag itself, letting
+ *     warnings and errors through in any case;
+ *   - turns fmi2OK/fmi2Warning/fmi2Discard into fmi2Error when an error was
+ *     logged during the call;
+ *   - after fmi2Fatal never calls into the real instance again (freeing it
+ *     would release the Python model a second time and crash the process).
+ *
+ * Build: cc -std=c99 -Wall -Wextra -O2 -shared -fPIC -I<fmpy>/c-code
+ *           -o status_shim.so status_shim.c -ldl
+ */
+
+#define _GNU_SOURCE /* dladdr */
+
+#ifdef FMI2_FUNCTION_PREFIX
+#error "the shim is a shared object: its FMI functions must not be prefixed"
+#endif
+
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define ERROR_CATEGORY "logStatusError" /* one of pythonfmu's LogCategories */
+
+/* ---- the real binary ---------------------------------------------------- */
+
+/* The real binary's FMI functions, looked up once by load_real(). */
+static struct {
+    fmi2SetDebugLoggingTYPE *SetDebugLogging;
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2ResetTYPE *Reset;
+    fmi2GetRealTYPE *GetReal;
+    fmi2GetIntegerTYPE *GetInteger;
+    fmi2GetBooleanTYPE *GetBoolean;
+    fmi2GetStringTYPE *GetString;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetIntegerTYPE *SetInteger;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetFMUstateTYPE *GetFMUstate;
+    fmi2SetFMUstateTYPE *SetFMUstate;
+    fmi2FreeFMUstateTYPE *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE *SetRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
+    fmi2DoStepTYPE *DoStep;
+    fmi2CancelStepTYPE *CancelStep;
+    fmi2GetStatusTYPE *GetStatus;
+    fmi2GetRealStatusTYPE *GetRealStatus;
+    fmi2GetIntegerStatusTYPE *GetIntegerStatus;
+    fmi2GetBooleanStatusTYPE *GetBooleanStatus;
+    fmi2GetStringStatusTYPE *GetStringStatus;
+} real;
+
+/* Table entry: FMI name and the function pointer to set, so lookup is one
+   loop (slot points to a function pointer; it is filled with memcpy). */
+#define ENTRY(name) { "fmi2" #name, &real.name }
+static const struct { const char *symbol; void *slot; } symbols[] = {
+    ENTRY(SetDebugLogging), ENTRY(Instantiate), ENTRY(FreeInstance),
+    ENTRY(SetupExperiment), ENTRY(EnterInitializationMode),
+    ENTRY(ExitInitializationMode), ENTRY(Terminate), ENTRY(Reset),
+    ENTRY(GetReal), ENTRY(GetInteger), ENTRY(GetBoolean), ENTRY(GetString),
+    ENTRY(SetReal), ENTRY(SetInteger), ENTRY(SetBoolean), ENTRY(SetString),
+    ENTRY(GetFMUstate), ENTRY(SetFMUstate), ENTRY(FreeFMUstate),
+    ENTRY(SerializedFMUstateSize), ENTRY(SerializeFMUstate),
+    ENTRY(DeSerializeFMUstate), ENTRY(GetDirectionalDerivative),
+    ENTRY(SetRealInputDerivatives), ENTRY(GetRealOutputDerivatives),
+    ENTRY(DoStep), ENTRY(CancelStep), ENTRY(GetStatus), ENTRY(GetRealStatus),
+    ENTRY(GetIntegerStatus), ENTRY(GetBooleanStatus), ENTRY(GetStringStatus),
+};
+#undef ENTRY
+
+static void *real_handle;  /* dlopen handle, NULL until loaded */
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static const char real_suffix[] = "_pythonfmu.so";
+
+/* A non-exported object: dladdr on it finds this file even when another
+   library that exports the same fmi2* names was loaded first (global). */
+static const char shim_anchor = 0;
+
+/* Write the real binary's path (own path, ".so" -> "_pythonfmu.so") to
+   out[size]; on failure write the reason and return 0. */
+static int real_path(char *out, size_t size)
+{
+    Dl_info info;
+    size_t n;
+
+    if (dladdr(&shim_anchor, &info) == 0 || info.dli_fname == NULL) {
+        snprintf(out, size, "dladdr cannot locate the status shim");
+        return 0;
+    }
+    n = strlen(info.dli_fname);
+    if (n < 3 || strcmp(info.dli_fname + n - 3, ".so") != 0
+        || n - 3 + sizeof real_suffix > size) {
+        snprintf(out, size, "unexpected status shim path %s", info.dli_fname);
+        return 0;
+    }
+    memcpy(out, info.dli_fname, n - 3);
+    memcpy(out + n - 3, real_suffix, sizeof real_suffix);
+    return 1;
+}
+
+/* dlopen the real binary and resolve every function; on failure put the
+   reason in why[size], close it again and return 0. */
+static int open_real(char *why, size_t size)
+{
+    char path[4096];
+    size_t i;
+
+    if (!real_path(path, sizeof path)) {
+        snprintf(why, size, "%s", path);
+        return 0;
+    }
+    real_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (real_handle == NULL) {
+        snprintf(why, size, "cannot load pythonfmu's binary: %s", dlerror());
+        return 0;
+    }
+    for (i = 0; i < sizeof symbols / sizeof symbols[0]; i++) {
+        void *address = dlsym(real_handle, symbols[i].symbol);
+        if (address == NULL) {
+            snprintf(why, size, "%s lacks %s", path, symbols[i].symbol);
+            dlclose(real_handle);
+            real_handle = NULL;
+            return 0;
+        }
+        memcpy(symbols[i].slot, &address, sizeof address); /* POSIX: same size */
+    }
+    return 1;
+}
+
+/* Load the real binary once (thread-safe); a failure is logged through the
+   importer's logger and retried on the next fmi2Instantiate. */
+static int load_real(const fmi2CallbackFunctions *functions, fmi2String name)
+{
+    char why[4200];
+    int ok;
+
+    pthread_mutex_lock(&load_lock);
+    ok = real_handle != NULL || open_real(why, sizeof why);
+    pthread_mutex_unlock(&load_lock);
+    if (!ok)
+        functions->logger(functions->componentEnvironment, name, fmi2Error,
+                          ERROR_CATEGORY, "%s", why);
+    return ok;
+}
+
+/* Unload the real binary with the shim, as an importer without the shim
+   would have unloaded it (GNU attribute; the shim targets linux64 only). */
+__attribute__((destructor)) static void unload_real(void)
+{
+    if (real_handle != NULL)
+        dlclose(real_handle);
+    real_handle = NULL;
+}
+
+/* ---- instances ---------------------------------------------------------- */
+
+/* What fmi2Instantiate returns as the fmi2Component. */
+typedef struct {
+    fmi2Component component;         /* pythonfmu's instance */
+    fmi2CallbackFunctions importer;  /* the importer's callbacks (a copy) */
+    fmi2CallbackFunctions own;       /* given to pythonfmu, which keeps a
+                                        pointer to it: lives with the struct */
+    char *name;
+    fmi2Boolean logging_on;          /* the importer's wish */
+    int error_logged;                /* an fmi2Error/Fatal message this call */
+    int fatal;                       /* pythonfmu returned fmi2Fatal */
+} Instance;
+
+static void log_to_importer(const Instance *s, fmi2Status status,
+                            fmi2String category, const char *text)
+{
+    s->importer.logger(s->importer.componentEnvironment, s->name, status,
+                       category, "%s", text);
+}
+
+/* The logger pythonfmu calls: remember errors, format the message and pass
+   it on if it is a warning or worse or the importer wants everything. */
+static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
+                        fmi2Status status, fmi2String category,
+                        fmi2String message, ...)
+{
+    Instance *s = (Instance *)env;
+    char small[1024];
+    char *text = small;
+    va_list args;
+    int n;
+
+    if (s == NULL)
+        return;
+    if (status >= fmi2Error)
+        s->error_logged = 1;
+    if (message == NULL || (status < fmi2Warning && !s->logging_on))
+        return;
+    va_start(args, message);
+    n = vsnprintf(small, sizeof small, message, args);
+    va_end(args);
+    if (n >= (int)sizeof small && (text = malloc((size_t)n + 1)) != NULL) {
+        va_start(args, message);
+        vsnprintf(text, (size_t)n + 1, message, args);
+        va_end(args);
+    }
+    s->importer.logger(s->importer.componentEnvironment, instanceName, status,
+                       category, "%s", n < 0 ? message : text ? text : small);
+    if (text != small)
+        free(text);
+}
+
+/* Start a forwarded call: NULL for a NULL component or one that is dead
+   after fmi2Fatal (the caller then returns refused(c)). */
+static Instance *enter(fmi2Component c, const char *function)
+{
+    Instance *s = (Instance *)c;
+
+    if (s == NULL)
+        return NULL;
+    if (s->fatal) {
+        char text[200];
+        snprintf(text, sizeof text,
+                 "%s refused: the instance is unusable after fmi2Fatal",
+                 function);
+        log_to_importer(s, fmi2Fatal, ERROR_CATEGORY, text);
+        return NULL;
+    }
+    s->error_logged = 0;
+    return s;
+}
+
+/* Finish a forwarded call: an error logged during it makes it fmi2Error. */
+static fmi2Status leave(Instance *s, fmi2Status status)
+{
+    if (status == fmi2Fatal)
+        s->fatal = 1;
+    else if (s->error_logged && status <= fmi2Discard)
+        status = fmi2Error;
+    return status;
+}
+
+static fmi2Status refused(fmi2Component c)
+{
+    return c == NULL ? fmi2Error : fmi2Fatal;
+}
+
+static void free_instance(Instance *s)
+{
+    free(s->name);
+    free(s);
+}
+
+/* ---- FMI functions: common ---------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+/* The importer's flag is kept here; pythonfmu keeps logging everything. */
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn,
+                               size_t nCategories, const fmi2String categories[])
+{
+    Instance *s = enter(c, "fmi2SetDebugLogging");
+
+    (void)nCategories;
+    (void)categories;
+    if (s == NULL)
+        return refused(c);
+    s->logging_on = loggingOn;
+    return leave(s, real.SetDebugLogging(s->component, fmi2True, 0, NULL));
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
+                              fmi2String fmuGUID, fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    const char *name = instanceName != NULL ? instanceName : "";
+    Instance *s;
+
+    if (functions == NULL || functions->logger == NULL || !load_real(functions, name))
+        return NULL;
+    s = calloc(1, sizeof *s);
+    if (s == NULL || (s->name = malloc(strlen(name) + 1)) == NULL) {
+        free(s);
+        functions->logger(functions->componentEnvironment, name, fmi2Error,
+                          ERROR_CATEGORY, "%s", "status shim: out of memory");
+        return NULL;
+    }
+    strcpy(s->name, name);
+    s->importer = *functions;
+    s->logging_on = loggingOn;
+    s->own.logger = shim_logger;
+    s->own.allocateMemory = functions->allocateMemory;
+    s->own.freeMemory = functions->freeMemory;
+    s->own.stepFinished = NULL;
+    s->own.componentEnvironment = s;
+    if (fmuResourceLocation == NULL) /* pythonfmu would dereference it */
+        log_to_importer(s, fmi2Error, ERROR_CATEGORY, "fmuResourceLocation is NULL");
+    else
+        s->component = real.Instantiate(instanceName, fmuType, fmuGUID,
+                                        fmuResourceLocation, &s->own, visible, fmi2True);
+    if (s->component == NULL) {
+        free_instance(s);
+        return NULL;
+    }
+    return s;
+}
+
+/* After fmi2Fatal pythonfmu has released its model: free only the shim. */
+void fmi2FreeInstance(fmi2Component c)
+{
+    Instance *s = (Instance *)c;
+
+    if (s == NULL)
+        return;
+    if (!s->fatal)
+        real.FreeInstance(s->component);
+    free_instance(s);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
+                               fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    Instance *s = enter(c, "fmi2SetupExperiment");
+    return s == NULL ? refused(c) : leave(s, real.SetupExperiment(s->component,
+        toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime));
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    Instance *s = enter(c, "fmi2EnterInitializationMode");
+    return s == NULL ? refused(c) : leave(s, real.EnterInitializationMode(s->component));
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    Instance *s = enter(c, "fmi2ExitInitializationMode");
+    return s == NULL ? refused(c) : leave(s, real.ExitInitializationMode(s->component));
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    Instance *s = enter(c, "fmi2Terminate");
+    return s == NULL ? refused(c) : leave(s, real.Terminate(s->component));
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    Instance *s = enter(c, "fmi2Reset");
+    return s == NULL ? refused(c) : leave(s, real.Reset(s->component));
+}
+
+/* ---- FMI functions: variables ------------------------------------------- */
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[],
+                       size_t nvr, fmi2Real value[])
+{
+    Instance *s = enter(c, "fmi2GetReal");
+    return s == NULL ? refused(c) : leave(s, real.GetReal(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, fmi2Integer value[])
+{
+    Instance *s = enter(c, "fmi2GetInteger");
+    return s == NULL ? refused(c) : leave(s, real.GetInteger(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, fmi2Boolean value[])
+{
+    Instance *s = enter(c, "fmi2GetBoolean");
+    return s == NULL ? refused(c) : leave(s, real.GetBoolean(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[],
+                         size_t nvr, fmi2String value[])
+{
+    Instance *s = enter(c, "fmi2GetString");
+    return s == NULL ? refused(c) : leave(s, real.GetString(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[],
+                       size_t nvr, const fmi2Real value[])
+{
+    Instance *s = enter(c, "fmi2SetReal");
+    return s == NULL ? refused(c) : leave(s, real.SetReal(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, const fmi2Integer value[])
+{
+    Instance *s = enter(c, "fmi2SetInteger");
+    return s == NULL ? refused(c) : leave(s, real.SetInteger(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, const fmi2Boolean value[])
+{
+    Instance *s = enter(c, "fmi2SetBoolean");
+    return s == NULL ? refused(c) : leave(s, real.SetBoolean(s->component, vr, nvr, value));
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[],
+                         size_t nvr, const fmi2String value[])
+{
+    Instance *s = enter(c, "fmi2SetString");
+    return s == NULL ? refused(c) : leave(s, real.SetString(s->component, vr, nvr, value));
+}
+
+/* ---- FMI functions: FMU state ------------------------------------------- */
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    Instance *s = enter(c, "fmi2GetFMUstate");
+    return s == NULL ? refused(c) : leave(s, real.GetFMUstate(s->component, state));
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+{
+    Instance *s = enter(c, "fmi2SetFMUstate");
+    return s == NULL ? refused(c) : leave(s, real.SetFMUstate(s->component, state));
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    Instance *s = enter(c, "fmi2FreeFMUstate");
+    return s == NULL ? refused(c) : leave(s, real.FreeFMUstate(s->component, state));
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
+{
+    Instance *s = enter(c, "fmi2SerializedFMUstateSize");
+    return s == NULL ? refused(c)
+                     : leave(s, real.SerializedFMUstateSize(s->component, state, size));
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state,
+                                 fmi2Byte bytes[], size_t size)
+{
+    Instance *s = enter(c, "fmi2SerializeFMUstate");
+    return s == NULL ? refused(c)
+                     : leave(s, real.SerializeFMUstate(s->component, state, bytes, size));
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[],
+                                   size_t size, fmi2FMUstate *state)
+{
+    Instance *s = enter(c, "fmi2DeSerializeFMUstate");
+    return s == NULL ? refused(c)
+                     : leave(s, real.DeSerializeFMUstate(s->component, bytes, size, state));
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
+                                        const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    Instance *s = enter(c, "fmi2GetDirectionalDerivative");
+    return s == NULL ? refused(c) : leave(s, real.GetDirectionalDerivative(s->component,
+        vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown));
+}
+
+/* ---- FMI functions: co-simulation --------------------------------------- */
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
+{
+    Instance *s = enter(c, "fmi2SetRealInputDerivatives");
+    return s == NULL ? refused(c)
+                     : leave(s, real.SetRealInputDerivatives(s->component, vr, nvr, order, value));
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[],
+                                        fmi2Real value[])
+{
+    Instance *s = enter(c, "fmi2GetRealOutputDerivatives");
+    return s == NULL ? refused(c)
+                     : leave(s, real.GetRealOutputDerivatives(s->component, vr, nvr, order, value));
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    Instance *s = enter(c, "fmi2DoStep");
+    return s == NULL ? refused(c) : leave(s, real.DoStep(s->component,
+        currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint));
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    Instance *s = enter(c, "fmi2CancelStep");
+    return s == NULL ? refused(c) : leave(s, real.CancelStep(s->component));
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value)
+{
+    Instance *s = enter(c, "fmi2GetStatus");
+    return s == NULL ? refused(c) : leave(s, real.GetStatus(s->component, kind, value));
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value)
+{
+    Instance *s = enter(c, "fmi2GetRealStatus");
+    return s == NULL ? refused(c) : leave(s, real.GetRealStatus(s->component, kind, value));
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value)
+{
+    Instance *s = enter(c, "fmi2GetIntegerStatus");
+    return s == NULL ? refused(c) : leave(s, real.GetIntegerStatus(s->component, kind, value));
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value)
+{
+    Instance *s = enter(c, "fmi2GetBooleanStatus");
+    return s == NULL ? refused(c) : leave(s, real.GetBooleanStatus(s->component, kind, value));
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value)
+{
+    Instance *s = enter(c, "fmi2GetStringStatus");
+    return s == NULL ? refused(c) : leave(s, real.GetStringStatus(s->component, kind, value));
+}

@@ -1,0 +1,32 @@
+"""Shared fixtures: the FMUs are built once per session, in a child process."""
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SEED = REPO.parent / "shared" / "seed"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _private_cache(tmp_path_factory):
+    """Keep the FMU build cache of the test session away from the user's."""
+    os.environ["HOVERFMU_CACHE"] = str(tmp_path_factory.mktemp("cache"))
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    from fmus.build import build_all_isolated
+
+    out = tmp_path_factory.mktemp("fmus")
+    build_all_isolated(out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def paper_source():
+    files = sorted(SEED.glob("*.txt")) if SEED.is_dir() else []
+    if not files:
+        pytest.skip(f"paper source not found in {SEED}")
+    return files[0].read_text()

@@ -1,0 +1,106 @@
+"""The hoverfmu command line: outputs, scenario files, and bad input (exit 2, one line)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.results import read_trace
+
+BAD_INPUTS = [
+    ["--species", "mosquito"], ["--controller", "lqr"], ["--objective", "z3"], ["--wiring", "foh"],
+    ["--step", "0"], ["--step", "-1e-3"], ["--t-end", "0"], ["--t-end", "-5"], ["--delay", "-0.01"],
+    ["--noise-var", "-1e-4"], ["--w0", "fast"], ["--w0", "nan"], ["--t-end", "inf"], ["--seed", "x"],
+    ["--param", "nonsense=1"], ["--param", "kd1"], ["--param", "plant.kd1=abc"], ["--param", "f=30"],
+    ["--param", "plant.f=-2"], ["--param", "controller.I_F=0"], ["missing.toml"],
+]
+
+
+@pytest.mark.parametrize("arguments", BAD_INPUTS, ids=lambda a: " ".join(a))
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, arguments):
+    if arguments == ["--param", "controller.I_F=0"]:
+        arguments = ["--controller", "pid"] + arguments
+    out = tmp_path / "out"
+    assert main(["run", *arguments, "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("hoverfmu: error: ") and error.count("\n") == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("content", ["species = [1, 2", "species = 'moth'", "w0 = 'up'", "colour = 1",
+                                     "params = 3", "record_every = 0"])
+def test_malformed_scenario_file(tmp_path, capsys, content):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(content)
+    assert main(["reference", str(scenario), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_writes_trace_summary_and_plot(tmp_path, fmu_dir):
+    out = tmp_path / "run"
+    assert main(["run", "--t-end", "1", "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 0
+    columns, data = read_trace(out / "trace.csv")
+    assert columns[:6] == ["time", "z", "w", "phi", "phi_dot", "w_dot"] and "tau" in columns
+    assert data.shape == (501, len(columns)) and data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(1.0)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("final_z", "peak_z", "overshoot_pct", "settling_time_s", "flap_amplitude_rad",
+                "wall_time_s", "steps", "status"):
+        assert key in summary
+    assert summary["status"] == "ok" and summary["steps"] == 500
+    assert (out / "plot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob("*.part"))
+
+
+def test_scenario_file_with_flag_override(tmp_path, fmu_dir):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('species = "hoverfly"\nt_end = 0.2\nw0 = -0.2\n[params]\n"controller.K" = 5000\n')
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--w0", "0.3", "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 0
+    used = json.loads((out / "summary.json").read_text())["scenario"]
+    assert used["species"] == "hoverfly" and used["w0"] == 0.3 and used["params"] == {"controller.K": 5000}
+
+
+@pytest.mark.parametrize("controller", ["es", "pid"])
+def test_reference_has_the_same_columns_as_run(tmp_path, fmu_dir, controller):
+    args = ["--t-end", "0.4", "--controller", controller]
+    assert main(["run", *args, "--out", str(tmp_path / "a"), "--fmu-dir", str(fmu_dir)]) == 0
+    assert main(["reference", *args, "--out", str(tmp_path / "b")]) == 0
+    a, b = read_trace(tmp_path / "a" / "trace.csv"), read_trace(tmp_path / "b" / "trace.csv")
+    assert a[0] == b[0] and a[1].shape == b[1].shape
+    z_a, z_b = a[1][:, 1], b[1][:, 1]
+    # PID: the sampled derivative is missing at the first step (the reference has de/dt = w0 at t = 0),
+    # a 3e-4 m early difference that is < 0.03 % of the 20 s run's peak; hence 2e-3 relative here
+    assert np.max(np.abs(z_a - z_b)) <= (1e-3 if controller == "es" else 2e-3) * np.max(np.abs(z_b))
+
+
+def test_diverged_run_exits_1_and_keeps_results(tmp_path, fmu_dir, capsys):
+    out = tmp_path / "out"
+    code = main(["run", "--t-end", "1", "--param", "plant.kd1=0", "--param", "plant.kd2=0",
+                 "--param", "K=1e9", "--out", str(out), "--fmu-dir", str(fmu_dir)])
+    assert code == 1
+    assert json.loads((out / "summary.json").read_text())["status"] == "diverged"
+    assert "non-finite at t =" in capsys.readouterr().err
+
+
+def test_species_lists_sources(capsys):
+    assert main(["species"]) == 0
+    text = capsys.readouterr().out
+    assert "hummingbird" in text and "Table II" in text and "authors' simulation code" in text
+
+
+def test_cli_process_bad_input_has_no_traceback(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--step", "-1", "--out", str(tmp_path / "o")],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr == "hoverfmu: error: step must be > 0 s, got -1.0\n"
+    assert "Traceback" not in result.stderr and not (tmp_path / "o").exists()
+
+
+def test_build_command_writes_three_fmus(tmp_path, capsys):
+    assert main(["build", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.glob("*.fmu")) == ["EsController.fmu", "FlappingPlant.fmu",
+                                                             "PidController.fmu"]

@@ -1,0 +1,85 @@
+"""Co-simulation through the fmpy master against the monolithic reference solver.
+
+Tolerance: the issue's acceptance bound, max |z_cosim - z_ref| <= 0.1 % of
+max |z_ref| (0.5 % for the zero-order-hold tau wiring at 1e-4 s).  Shorter
+horizons than the full 10 s runs keep the suite fast; `make verify-all`
+(benchmarks/accuracy.py) runs the full ones.  The reference itself is
+converged far below these bounds (rtol 1e-10 vs 1e-12 differ by < 1e-6).
+"""
+
+import numpy as np
+import pytest
+
+from cosim import Scenario, reference, run
+from cosim.paper import ES_VS_HAND_PID
+
+
+def relative_z_error(scenario, fmu_dir):
+    cosim, summary = run(scenario, fmu_dir)
+    ref, _ = reference(scenario)
+    assert summary["status"] == "ok"
+    assert cosim.columns == ref.columns and cosim.data.shape == ref.data.shape
+    assert np.allclose(cosim.column("time"), ref.column("time"), rtol=0, atol=1e-12)
+    z_ref = ref.column("z")
+    return np.max(np.abs(cosim.column("z") - z_ref)) / np.max(np.abs(z_ref))
+
+
+@pytest.mark.parametrize("scenario", [
+    Scenario(species="hawkmoth", t_end=3.0),
+    Scenario(species="hoverfly", t_end=1.0),
+    Scenario(species="hummingbird", t_end=1.0, w0=-0.2),
+    Scenario(species="hawkmoth", t_end=3.0, delay=0.047),
+    Scenario(species="hawkmoth", controller="pid", t_end=3.0),
+    Scenario(species="hawkmoth", controller="open-loop", t_end=2.0),
+], ids=["hawkmoth-es", "hoverfly-es", "hummingbird-es-w0neg", "hawkmoth-delay", "hawkmoth-pid", "open-loop"])
+def test_harmonic_wiring_matches_reference(fmu_dir, scenario):
+    assert relative_z_error(scenario, fmu_dir) <= 1e-3
+
+
+def test_tau_wiring_at_small_step_matches_reference(fmu_dir):
+    scenario = Scenario(t_end=1.0, wiring="tau", step=1e-4, record_every=10)
+    assert relative_z_error(scenario, fmu_dir) <= 5e-3
+
+
+def test_hand_tuned_pid_reproduces_the_paper(fmu_dir):
+    # tab:ES_PID_disturbance, w0 = 0.2: 770.22 % overshoot, 10.22 s settling (MATLAB stepinfo, 20 s)
+    _, summary = run(Scenario(controller="pid", t_end=20.0), fmu_dir)
+    _, pid_overshoot, _, pid_settling = ES_VS_HAND_PID[0.2]
+    assert summary["overshoot_pct"] == pytest.approx(pid_overshoot, rel=0.01)
+    assert summary["settling_time_s"] == pytest.approx(pid_settling, rel=0.01)
+
+
+def test_reference_pid_reproduces_the_paper():
+    _, summary = reference(Scenario(controller="pid", t_end=20.0, record_every=5))
+    assert summary["overshoot_pct"] == pytest.approx(770.22, rel=0.01)
+    assert summary["settling_time_s"] == pytest.approx(10.22, rel=0.01)
+
+
+def test_es_flapping_amplitude_near_the_paper(fmu_dir):
+    # tab:comparison of flapping amplitude values: ES hawkmoth 1.07 rad
+    _, summary = run(Scenario(t_end=3.0), fmu_dir)
+    assert summary["flap_amplitude_rad"] == pytest.approx(1.07, abs=0.03)
+
+
+def test_controller_swap_by_one_option(fmu_dir):
+    finals = {}
+    for controller in ("es", "pid", "open-loop"):
+        result, summary = run(Scenario(controller=controller, t_end=2.0), fmu_dir)
+        assert summary["status"] == "ok" and result.data.shape[0] == 1001
+        finals[controller] = summary["final_z"]
+    assert len(set(finals.values())) == 3
+
+
+def test_divergence_is_reported_with_time_and_keeps_the_trace(fmu_dir):
+    # no damping and a huge gain: the state blows up within a few steps
+    scenario = Scenario(t_end=1.0, params={"plant.kd1": 0.0, "plant.kd2": 0.0, "controller.K": 1e9})
+    result, summary = run(scenario, fmu_dir)
+    assert summary["status"] == "diverged"
+    assert "t = " in summary["message"]
+    assert 0 < result.data.shape[0] < 501 and np.all(np.isfinite(result.data))
+
+
+def test_decimated_recording_keeps_the_last_point(fmu_dir):
+    result, _ = run(Scenario(t_end=0.1, record_every=7), fmu_dir)
+    t = result.column("time")
+    assert t[0] == 0.0 and t[-1] == pytest.approx(0.1) and np.allclose(np.diff(t[:-1]), 0.014)
