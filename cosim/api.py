@@ -30,7 +30,7 @@ def run(scenario, fmu_dir=None, progress=None):
 
 def reference(scenario, **solver_options):
     """Solve ``scenario`` with the monolithic reference solver; return (RunResult, summary)."""
-    from cosim.reference import reference_solve
+    from cosim.reference_solver import reference_solve
 
     result = reference_solve(scenario, **solver_options)
     return result, summarize(result, _frequency(scenario))

@@ -21,11 +21,12 @@ def step_metrics(t, z):
 def flap_amplitude(t, phi, frequency, cycles=20):
     """Half the peak-to-peak of phi per flapping cycle, averaged over the last ``cycles`` cycles, rad.
 
-    Returns NaN when the trace is shorter than ``cycles`` cycles.
+    Returns NaN when the trace is shorter than ``cycles`` cycles or sampled
+    with fewer than 8 points per cycle (a decimated trace cannot show peaks).
     """
     period = 1.0 / frequency
     end = t[-1]
-    if end - t[0] < cycles * period:
+    if len(t) < 2 or end - t[0] < cycles * period or (t[-1] - t[-2]) > period / 8:
         return float("nan")
     halves = []
     for i in range(cycles):

@@ -3,7 +3,7 @@
 A :class:`Scenario` holds the options of ``hoverfmu run`` (also readable from
 a TOML file).  :func:`resolve` turns it into the parameter dicts of the plant
 and the controller, which both the co-simulation (:func:`build_system`) and
-the reference solver (``cosim.reference``) use, so the two always simulate
+the reference solver (``cosim.reference_solver``) use, so the two always simulate
 the same case.
 """
 

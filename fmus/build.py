@@ -95,8 +95,13 @@ def build_fmu(name, out_dir):
     script = FMUS_DIR / folder / f"{name}.py"
     with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
         staged = _stage_common(Path(tmp))
+        documentation = Path(tmp) / "documentation"
+        documentation.mkdir()
+        for extra in (FMUS_DIR / folder).glob("*"):
+            if extra.suffix in (".md", ".csv"):  # the readme and the reference result
+                shutil.copy2(extra, documentation / extra.name)
         built = Path(FmuBuilder.build_FMU(script, dest=Path(tmp) / "out", project_files=[staged],
-                                          **FMU_OPTIONS))
+                                          documentation_folder=documentation, **FMU_OPTIONS))
         _rewrite_description(built, model_class(name).VARIABLES)
         target = out_dir / f"{name}.fmu"
         partial = target.with_suffix(".fmu.part")

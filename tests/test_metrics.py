@@ -22,4 +22,5 @@ def test_flap_amplitude_of_a_drifting_sine():
     t = np.arange(0, 2, 1e-4)
     phi = 1.07 * np.sin(2 * np.pi * f * t) + 0.01 * t  # a slow drift does not change the amplitude much
     assert flap_amplitude(t, phi, f) == pytest.approx(1.07, abs=2e-3)
-    assert np.isnan(flap_amplitude(t[:100], phi[:100], f))
+    assert np.isnan(flap_amplitude(t[:100], phi[:100], f))  # shorter than 20 cycles
+    assert np.isnan(flap_amplitude(t[::100], phi[::100], f))  # 10 ms samples cannot resolve 38 ms cycles

@@ -1,7 +1,7 @@
 """The equations of hoverfmu, in one place.
 
 Every simulator in the package (the three FMUs and the monolithic reference
-solver in ``cosim.reference``) evaluates these functions; nothing else
+solver in ``cosim.reference_solver``) evaluates these functions; nothing else
 writes the model down again.  Pure Python (``math`` only) so that an FMU needs
 no third-party package at run time.
 
