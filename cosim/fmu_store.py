@@ -21,7 +21,7 @@ from fmus.build import FMUS_DIR, MODELS, build_all_isolated
 def source_hash():
     """Hash of every file packed into the FMUs, plus the pythonfmu version."""
     digest = hashlib.sha256(pythonfmu.__version__.encode())
-    for path in sorted(FMUS_DIR.rglob("*.py")):
+    for path in sorted([*FMUS_DIR.rglob("*.py"), *FMUS_DIR.rglob("*.c")]):
         digest.update(str(path.relative_to(FMUS_DIR)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

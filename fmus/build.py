@@ -18,6 +18,7 @@ from xml.etree import ElementTree
 from pythonfmu.builder import FmuBuilder
 
 from fmus.common.fmi import UNITS
+from fmus.shim import compile_shim, install_shim
 
 FMUS_DIR = Path(__file__).resolve().parent
 MODELS = {
@@ -85,8 +86,12 @@ def _rewrite_description(fmu_path, variables):
     os.replace(tmp, fmu_path)
 
 
-def build_fmu(name, out_dir):
-    """Build one FMU into ``out_dir``; return its path (written atomically)."""
+def build_fmu(name, out_dir, shim=None):
+    """Build one FMU into ``out_dir``; return its path (written atomically).
+
+    ``shim`` is a compiled status shim (:func:`fmus.shim.compile_shim`) to put
+    in front of pythonfmu's Linux binary, or None to keep that binary alone.
+    """
     if name not in MODELS:
         raise KeyError(f"unknown FMU {name!r}; choose one of {', '.join(MODELS)}")
     out_dir = Path(out_dir)
@@ -103,6 +108,8 @@ def build_fmu(name, out_dir):
         built = Path(FmuBuilder.build_FMU(script, dest=Path(tmp) / "out", project_files=[staged],
                                           documentation_folder=documentation, **FMU_OPTIONS))
         _rewrite_description(built, model_class(name).VARIABLES)
+        if shim is not None:
+            install_shim(built, shim)
         target = out_dir / f"{name}.fmu"
         partial = target.with_suffix(".fmu.part")
         shutil.move(str(built), str(partial))
@@ -111,8 +118,17 @@ def build_fmu(name, out_dir):
 
 
 def build_all(out_dir):
-    """Build every FMU into ``out_dir``; return {name: path}."""
-    return {name: build_fmu(name, out_dir) for name in MODELS}
+    """Build every FMU into ``out_dir``, with the status shim when a C compiler exists.
+
+    Returns {name: path}.  Without a compiler the FMUs still work; their
+    errors then arrive as logged messages with fmi2OK/fmi2Discard statuses.
+    """
+    with tempfile.TemporaryDirectory(prefix="hoverfmu_shim_") as tmp:
+        shim = compile_shim(tmp)
+        if shim is None:
+            print("note: no C compiler: FMUs built without the status shim "
+                  "(errors are logged, but calls return fmi2OK/fmi2Discard)")
+        return {name: build_fmu(name, out_dir, shim) for name in MODELS}
 
 
 def build_all_isolated(out_dir):
@@ -131,6 +147,9 @@ def build_all_isolated(out_dir):
                             capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"building the FMUs failed: {result.stderr.strip().splitlines()[-1:]}")
+    for line in result.stdout.splitlines():
+        if line.startswith("note:"):
+            print(line)
     return {name: out_dir / f"{name}.fmu" for name in MODELS}
 
 

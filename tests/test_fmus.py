@@ -10,6 +10,11 @@ from fmpy.validation import validate_fmu
 
 from cosim.slave import FmuCallError, FmuSlave
 from fmus.build import MODELS, model_class
+from fmus.shim import find_c_compiler
+
+# With a C compiler the build links the status shim, and errors return fmi2Error (3);
+# without it pythonfmu's binary answers fmi2OK/fmi2Discard and only the logged message tells.
+ERROR_STATUSES = (3,) if find_c_compiler() else (0, 2)
 
 PAPER_CASE = {"FlappingPlant": {"w0": 0.2, "kd1": 0.0353739, "f": 26.3},
               "EsController": {"a": 180.0, "K": 10000.0, "objective": "z2"},
@@ -108,23 +113,26 @@ def test_invalid_parameter_is_an_fmi_error_with_message(fmu_dir, name, parameter
         with pytest.raises(FmuCallError, match=message) as error:
             instance.instantiate(parameters, 0.0, 1.0)
         assert error.value.reason.startswith(f"{name} 'bad'")
+        assert error.value.status in ERROR_STATUSES
     finally:
         instance.close()
 
 
 def test_non_finite_input_is_rejected(slave):
     plant = slave("FlappingPlant")
-    with pytest.raises(FmuCallError, match="tau_cos = nan is not finite"):
+    with pytest.raises(FmuCallError, match="tau_cos = nan is not finite") as error:
         plant.real_setter(["tau_cos"])([float("nan")])
+    assert error.value.status in ERROR_STATUSES
 
 
 def test_non_finite_state_fails_the_step_and_names_the_time(slave):
     plant = slave("FlappingPlant", {"kd1": 0.0, "kd2": 0.0})
     plant.real_setter(["tau"])([1e300])
     step = plant.stepper()
-    with pytest.raises(FmuCallError, match=r"state became non-finite at t = 0\.00[0-9]+ s"):
+    with pytest.raises(FmuCallError, match=r"state became non-finite at t = 0\.00[0-9]+ s") as error:
         for k in range(100):
             step(k * 1e-3, 1e-3)
+    assert error.value.status in ERROR_STATUSES
 
 
 def test_process_exits_cleanly_after_fmi_errors(fmu_dir):

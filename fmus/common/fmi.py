@@ -128,7 +128,8 @@ class HoverSlave(Fmi2Slave):
                 self.fail(f"{name} = {value!r} is not finite")
 
     def _report(self, error):
-        message = f"{self.modelName} '{self.instance_name}': {error}"
+        # pythonfmu hands the text to the importer's logger as a printf format: no '%'
+        message = f"{self.modelName} '{self.instance_name}': {error}".replace("%", " percent")
         self.log(message, Fmi2Status.error)
         return message
 

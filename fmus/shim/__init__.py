@@ -105,13 +105,17 @@ def _entries(archive, shim):
         data = archive.read(item.filename)
         if item.filename == binary:
             if real not in names:
-                yield _renamed(item, real), data
+                yield _copy(item, real), data
             data = shim
-        yield item, data
+        yield _copy(item, item.filename), data
 
 
-def _renamed(item, name):
-    """A copy of ``item`` (date, permissions) under another name."""
+def _copy(item, name):
+    """A fresh ZipInfo like ``item`` (date, permissions, compression) named ``name``.
+
+    Fresh because writestr updates the ZipInfo it gets, and the source
+    archive's own objects must stay valid for reading.
+    """
     info = zipfile.ZipInfo(name, date_time=item.date_time)
     info.external_attr, info.compress_type = item.external_attr, item.compress_type
     return info

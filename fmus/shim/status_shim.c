@@ -12,6 +12,8 @@
  *   - always instantiates it with loggingOn = fmi2True (pythonfmu drops every
  *     message otherwise) and filters by the importer's flag itself, letting
  *     warnings and errors through in any case;
+ *   - passes pythonfmu's messages on as text (pythonfmu gives the finished
+ *     message as the format string; see shim_logger and pass_on);
  *   - turns fmi2OK/fmi2Warning/fmi2Discard into fmi2Error when an error was
  *     logged during the call;
  *   - after fmi2Fatal never calls into the real instance again (freeing it
@@ -29,7 +31,6 @@
 
 #include <dlfcn.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,6 +38,40 @@
 #include "fmi2Functions.h"
 
 #define ERROR_CATEGORY "logStatusError" /* one of pythonfmu's LogCategories */
+
+/* ---- messages ---------------------------------------------------------- */
+
+/* Pass finished text to an importer's logger.  The text is given as the
+   format string with every '%' doubled and no arguments: an importer that
+   formats (C code, fmpy's logger proxy) prints it unchanged, and one that
+   cannot read variadic arguments (a plain ctypes logger) still receives the
+   whole message.  "%s" plus the text as an argument would lose it there. */
+static void pass_on(const fmi2CallbackFunctions *to, fmi2String instanceName,
+                    fmi2Status status, fmi2String category, const char *text)
+{
+    size_t length, percents = 0, i, j;
+    char *format;
+
+    for (length = 0; text[length] != '\0'; length++)
+        percents += text[length] == '%';
+    if (percents == 0) {
+        to->logger(to->componentEnvironment, instanceName, status, category, text);
+        return;
+    }
+    format = malloc(length + percents + 1);
+    if (format == NULL) {
+        to->logger(to->componentEnvironment, instanceName, status, category,
+                   "status shim: no memory to pass on a message");
+        return;
+    }
+    for (i = j = 0; i <= length; i++) {
+        format[j++] = text[i];
+        if (text[i] == '%')
+            format[j++] = '%';
+    }
+    to->logger(to->componentEnvironment, instanceName, status, category, format);
+    free(format);
+}
 
 /* ---- the real binary ---------------------------------------------------- */
 
@@ -137,7 +172,9 @@ static int open_real(char *why, size_t size)
     }
     real_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (real_handle == NULL) {
-        snprintf(why, size, "cannot load pythonfmu's binary: %s", dlerror());
+        const char *error = dlerror();
+        snprintf(why, size, "cannot load pythonfmu's binary: %s",
+                 error != NULL ? error : path);
         return 0;
     }
     for (i = 0; i < sizeof symbols / sizeof symbols[0]; i++) {
@@ -164,8 +201,7 @@ static int load_real(const fmi2CallbackFunctions *functions, fmi2String name)
     ok = real_handle != NULL || open_real(why, sizeof why);
     pthread_mutex_unlock(&load_lock);
     if (!ok)
-        functions->logger(functions->componentEnvironment, name, fmi2Error,
-                          ERROR_CATEGORY, "%s", why);
+        pass_on(functions, name, fmi2Error, ERROR_CATEGORY, why);
     return ok;
 }
 
@@ -192,43 +228,30 @@ typedef struct {
     int fatal;                       /* pythonfmu returned fmi2Fatal */
 } Instance;
 
-static void log_to_importer(const Instance *s, fmi2Status status,
-                            fmi2String category, const char *text)
+static void log_to_importer(const Instance *s, fmi2Status status, const char *text)
 {
-    s->importer.logger(s->importer.componentEnvironment, s->name, status,
-                       category, "%s", text);
+    pass_on(&s->importer, s->name, status, ERROR_CATEGORY, text);
 }
 
-/* The logger pythonfmu calls: remember errors, format the message and pass
-   it on if it is a warning or worse or the importer wants everything. */
+/* The logger pythonfmu calls: remember errors and pass the message on if
+   it is a warning or worse or the importer wants everything.
+   The message is used as text, not formatted with vsnprintf: pythonfmu 0.7
+   passes the Python message itself as the format, with no arguments, so a
+   '%' in it (e.g. "100% s...") would make vsnprintf read arguments that do
+   not exist and crash the process. */
 static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
                         fmi2Status status, fmi2String category,
                         fmi2String message, ...)
 {
     Instance *s = (Instance *)env;
-    char small[1024];
-    char *text = small;
-    va_list args;
-    int n;
 
     if (s == NULL)
         return;
     if (status >= fmi2Error)
         s->error_logged = 1;
-    if (message == NULL || (status < fmi2Warning && !s->logging_on))
-        return;
-    va_start(args, message);
-    n = vsnprintf(small, sizeof small, message, args);
-    va_end(args);
-    if (n >= (int)sizeof small && (text = malloc((size_t)n + 1)) != NULL) {
-        va_start(args, message);
-        vsnprintf(text, (size_t)n + 1, message, args);
-        va_end(args);
-    }
-    s->importer.logger(s->importer.componentEnvironment, instanceName, status,
-                       category, "%s", n < 0 ? message : text ? text : small);
-    if (text != small)
-        free(text);
+    if (message != NULL && (status >= fmi2Warning || s->logging_on))
+        pass_on(&s->importer, instanceName != NULL ? instanceName : s->name,
+                status, category, message);
 }
 
 /* Start a forwarded call: NULL for a NULL component or one that is dead
@@ -244,7 +267,7 @@ static Instance *enter(fmi2Component c, const char *function)
         snprintf(text, sizeof text,
                  "%s refused: the instance is unusable after fmi2Fatal",
                  function);
-        log_to_importer(s, fmi2Fatal, ERROR_CATEGORY, text);
+        log_to_importer(s, fmi2Fatal, text);
         return NULL;
     }
     s->error_logged = 0;
@@ -305,8 +328,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
     s = calloc(1, sizeof *s);
     if (s == NULL || (s->name = malloc(strlen(name) + 1)) == NULL) {
         free(s);
-        functions->logger(functions->componentEnvironment, name, fmi2Error,
-                          ERROR_CATEGORY, "%s", "status shim: out of memory");
+        pass_on(functions, name, fmi2Error, ERROR_CATEGORY, "status shim: out of memory");
         return NULL;
     }
     strcpy(s->name, name);
@@ -318,7 +340,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
     s->own.stepFinished = NULL;
     s->own.componentEnvironment = s;
     if (fmuResourceLocation == NULL) /* pythonfmu would dereference it */
-        log_to_importer(s, fmi2Error, ERROR_CATEGORY, "fmuResourceLocation is NULL");
+        log_to_importer(s, fmi2Error, "fmuResourceLocation is NULL");
     else
         s->component = real.Instantiate(instanceName, fmuType, fmuGUID,
                                         fmuResourceLocation, &s->own, visible, fmi2True);
