@@ -51,7 +51,7 @@ def main():
     from cosim.fmu_store import fmu_paths
 
     fmu_paths()  # build once, before the workers start
-    jobs = [(label, scenario, steps, tau_steps if label.startswith("hawkmoth ES") or "hoverfly" in label else [])
+    jobs = [(label, scenario, steps, tau_steps if "PID" not in label else [])
             for label, scenario in CASES]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_errors, jobs))
