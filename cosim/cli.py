@@ -9,8 +9,8 @@ import sys
 from math import isfinite
 from pathlib import Path
 
-from cosim.scenario import CONTROLLERS, WIRINGS, Scenario, ScenarioError, load_scenario
-from fmus.common.species import COEFFICIENT_SETS, OBJECTIVES, SPECIES
+from cosim.scenario import CONTROLLERS, OBJECTIVES, WIRINGS, Scenario, ScenarioError, load_scenario
+from fmus.common.species import COEFFICIENT_SETS, SPECIES
 
 
 class UsageError(Exception):
@@ -52,7 +52,8 @@ def _scenario_options(parser):
     parser.add_argument("--coefficients", choices=COEFFICIENT_SETS,
                         help="hawkmoth: 'default' = authors' code values, 'table' = paper Table II")
     parser.add_argument("--controller", choices=CONTROLLERS)
-    parser.add_argument("--objective", choices=OBJECTIVES)
+    parser.add_argument("--objective", choices=OBJECTIVES,
+                        help="ES objective: z2, wdot2, or lift = (L/(m g) - 1)^2 via the external input")
     parser.add_argument("--pid-gains", choices=("hand", "ga"), dest="pid_gains")
     parser.add_argument("--w0", type=_number, help="initial vertical velocity, m/s")
     parser.add_argument("--t-end", type=_number, dest="t_end", help="end time, s")

@@ -100,3 +100,14 @@ class NoiseSource:
         noisy = value + self.samples[self.count]
         self.count += 1
         return noisy
+
+
+@dataclass(frozen=True)
+class SquaredDeviation:
+    """A sensor block: u -> (u - target)^2, e.g. J = (L/(m g) - 1)^2 from the lift-to-weight ratio."""
+
+    target: float = 1.0
+
+    def make(self, step, n_steps):
+        target = self.target
+        return lambda value: (value - target) ** 2

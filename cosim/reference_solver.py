@@ -77,12 +77,17 @@ class _Loop:
         return physics.plant_accelerations(y[2], y[3], 0.0, *self.coefficients, self.g, self.smooth_n)[0]
 
     def sensed(self, past):
-        """The feedback signal the controller receives: z or w_dot, at t - delay."""
-        return past[0] if self.feedback == "z" else self.vertical_acceleration(past)
+        """The value delivered to the controller's feedback input, from the state at t - delay:
+        z, w_dot, or for the lift objective J = (L/(m g) - 1)^2 itself."""
+        if self.feedback == "z":
+            return past[0]
+        if self.feedback == "w_dot":
+            return self.vertical_acceleration(past)
+        return (physics.lift_to_weight(past[3], self.kL, self.g) - 1.0) ** 2
 
     def objective_value(self, past):
         value = self.sensed(past)
-        return physics.es_objective(self.objective, value, value, 0.0)
+        return physics.es_objective(self.objective, value, value, value)
 
     def rhs(self, t, y):
         past = self.delayed(t, y)

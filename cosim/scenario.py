@@ -12,13 +12,18 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from math import isfinite
 
 from cosim import paper
-from cosim.functions import GaussianNoise, TransportDelay
+from cosim.functions import GaussianNoise, SquaredDeviation, TransportDelay
 from cosim.system import Component, Connection, SystemDescription
 from fmus.build import model_class
 from fmus.common import physics
-from fmus.common.species import COEFFICIENT_SETS, OBJECTIVES, SPECIES, species_parameters
+from fmus.common.species import COEFFICIENT_SETS, SPECIES, species_parameters
+from fmus.common.species import OBJECTIVES as PUBLISHED_OBJECTIVES
 
 CONTROLLERS = ("es", "pid", "open-loop")
+OBJECTIVES = PUBLISHED_OBJECTIVES + ("lift",)
+"""z2: J = z^2; wdot2: J = w_dot^2; lift: J = (L/(m g) - 1)^2, the objective the paper's
+LaTeX source keeps in a comment, measured by a function block on plant.lift_to_weight and
+fed to the controller's external input J_in (a, K as for wdot2: Table III has no column)."""
 WIRINGS = ("harmonic", "tau")
 PID_GAIN_SETS = ("hand", "ga")
 DEFAULT_STEP = 2e-3
@@ -161,8 +166,10 @@ def _defaults(scenario):
                  z0=0.0, phi0=0.0, w0=float(scenario.w0), phi_dot0=0.0, smooth_n=0.0,
                  max_substep=1e-4)
     if scenario.controller == "es":
-        a, K = s[f"a_{scenario.objective}"], s[f"K_{scenario.objective}"]
-        controller = dict(a=a, K=K, f=s["f"], objective=scenario.objective, extrapolate=True,
+        table = "wdot2" if scenario.objective == "lift" else scenario.objective
+        a, K = s[f"a_{table}"], s[f"K_{table}"]
+        fmu_objective = "external" if scenario.objective == "lift" else scenario.objective
+        controller = dict(a=a, K=K, f=s["f"], objective=fmu_objective, extrapolate=True,
                           tau_hat0=0.0)
     elif scenario.controller == "open-loop":
         # Open loop = ES with K = 0 at the trim flapping-rate amplitude (reference-notes s. 3).
@@ -239,8 +246,16 @@ def _check_with_model(model, parameters):
 # --- system -----------------------------------------------------------------
 
 def feedback_variable(scenario):
-    """The plant output the controller measures: z, or w_dot for ES with J = wdot^2."""
-    return "w_dot" if scenario.controller == "es" and scenario.objective == "wdot2" else "z"
+    """The plant output the controller measures: z, w_dot (J = wdot^2) or lift_to_weight (lift)."""
+    if scenario.controller != "es" or scenario.objective == "z2":
+        return "z"
+    return "w_dot" if scenario.objective == "wdot2" else "lift_to_weight"
+
+
+def _feedback_input(scenario):
+    """The controller input fed by the feedback connection."""
+    feedback = feedback_variable(scenario)
+    return "J_in" if feedback == "lift_to_weight" else feedback
 
 
 def trace_columns(scenario):
@@ -257,12 +272,14 @@ def build_system(scenario):
         blocks.append(TransportDelay(float(scenario.delay)))
     if scenario.noise_var > 0:
         blocks.append(GaussianNoise(float(scenario.noise_var), scenario.seed))
+    if feedback == "lift_to_weight":
+        blocks.append(SquaredDeviation(1.0))  # the sensor: J = (L/(m g) - 1)^2
     actuation = HARMONIC_INPUTS if scenario.wiring == "harmonic" else ("tau",)
-    connections = (Connection(f"plant.{feedback}", f"controller.{feedback}", tuple(blocks)),) + tuple(
+    connections = (Connection(f"plant.{feedback}", f"controller.{_feedback_input(scenario)}", tuple(blocks)),) + tuple(
         Connection(f"controller.{v}", f"plant.{v}") for v in actuation)
     observed = {c: f"plant.{c}" for c in PLANT_COLUMNS}
     observed.update({c: f"controller.{c}" for c in CONTROLLER_COLUMNS[scenario.controller]})
-    observed["sensed"] = f"controller.{feedback}"
+    observed["sensed"] = f"controller.{_feedback_input(scenario)}"
     return SystemDescription(
         components=(Component("plant", "FlappingPlant", plant),
                     Component("controller", MODEL_OF[scenario.controller], controller)),

@@ -71,3 +71,18 @@ def test_master_noise_is_bit_identical_on_rerun(fmu_dir):
     assert np.array_equal(first.data, second.data)
     noise = first.column("sensed") - first.column("z")
     assert 0.5e-4 < noise.var() < 2e-4  # 201 samples of variance 1e-4
+
+
+def test_squared_deviation_sensor():
+    from cosim.functions import SquaredDeviation
+
+    assert list(_run_block(SquaredDeviation(1.0), np.array([1.0, 1.5, 0.0]), 1e-3)) == [0.0, 0.25, 1.0]
+
+
+def test_lift_objective_reaches_the_external_input(fmu_dir):
+    from cosim import Scenario, run
+
+    result, _ = run(Scenario(objective="lift", t_end=0.2), fmu_dir)
+    expected = (result.column("lift_to_weight") - 1.0) ** 2
+    assert np.allclose(result.column("sensed"), expected, rtol=0, atol=1e-15)
+    assert np.allclose(result.column("J"), expected, rtol=0, atol=1e-15)
