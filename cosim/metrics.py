@@ -23,6 +23,8 @@ def flap_amplitude(t, phi, frequency, cycles=20):
 
     Returns NaN when the trace is shorter than ``cycles`` cycles or sampled
     with fewer than 8 points per cycle (a decimated trace cannot show peaks).
+    With N samples per cycle the peaks are missed by up to 1 - cos(pi/N) of the
+    amplitude: 1.4 % for hawkmoth at the default 2e-3 s step (N = 19).
     """
     period = 1.0 / frequency
     end = t[-1]

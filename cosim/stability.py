@@ -149,13 +149,15 @@ def pid_design_model(species, omega_factor=DESIGN_OMEGA_FACTOR, U_trim=None):
     return A, B, U_trim
 
 
-def pid_eigenvalues(species, gains, **design):
-    """Eigenvalues of the averaged design model closed with U = kp*e + ki*int(e) + kd*de/dt.
+def pid_eigenvalues(species, gains, sign=1.0, **design):
+    """Eigenvalues of the averaged design model closed with U = sign*(kp*e + ki*int(e) + kd*de/dt).
 
-    States (z, phi, w, phi_dot, int(e)); de/dt = w.  1/s.
+    States (z, phi, w, phi_dot, int(e)); de/dt = w.  1/s.  sign = +1 is the
+    law the simulations use; sign = -1 is the textbook negative feedback
+    u = -C(s)*e applied to this plant, whose gain is negative.
     """
     A, B, _ = pid_design_model(species, **design)
-    kp, ki, kd = gains
+    kp, ki, kd = (sign * g for g in gains)
     closed = np.zeros((5, 5))
     closed[:4, :4] = A
     closed[4, 0] = 1.0  # d/dt int(e) = e = z - z_desired
