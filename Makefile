@@ -5,12 +5,14 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 OUT := out
 
-.PHONY: setup demo test bench verify-all clean
+.PHONY: setup demo test bench verify verify-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	# libcosimpy (tests/test_masters.py) comes as prebuilt wheels; where pip finds none for the machine,
+	# install without it, and those tests skip saying why
+	$(BIN)/python -m pip install --quiet -e '.[test,masters]' || $(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -26,6 +28,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cosim.py
+
+verify: $(STAMP)
+	$(BIN)/hoverfmu verify --all
 
 verify-all: $(STAMP)
 	$(BIN)/python benchmarks/accuracy.py

@@ -1,7 +1,8 @@
 """The ``hoverfmu`` command line.
 
-Exit codes: 0 success; 1 a run that diverged (its results are still written);
-2 bad input (one line on stderr, nothing written under --out).
+Exit codes: 0 success; 1 a run that diverged, or a sweep with a diverged or
+failed run (results are still written); 2 bad input (one line on stderr,
+nothing written under --out).
 """
 
 import argparse
@@ -70,6 +71,22 @@ def _scenario_options(parser):
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
+def _positive_integer(text):
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _cluster_options(parser):
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_integer,
+                       help="worker processes of a local Dask cluster (default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster, e.g. tcp://host:8786")
+    parser.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    parser.add_argument("--out", required=True, type=Path, help="output folder")
+
+
 def _make_parser():
     parser = _Parser(prog="hoverfmu", description="Natural extremum-seeking hover as FMI co-simulation.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -81,7 +98,45 @@ def _make_parser():
     reference = commands.add_parser("reference", help="solve a scenario with the monolithic reference solver")
     _scenario_options(reference)
     commands.add_parser("species", help="print the species table with sources")
+    sweep = commands.add_parser("sweep", help="run a grid of scenarios on Dask, resumable")
+    sweep.add_argument("sweep_file", metavar="SWEEP.toml", help="[base] scenario options and [grid] lists")
+    sweep.add_argument("--keep-traces", action="store_true", help="also keep each run's trace.csv")
+    _cluster_options(sweep)
+    tune = commands.add_parser("tune-pid", help="tune PID gains by differential evolution on Dask")
+    tune.add_argument("--species", choices=SPECIES, required=True)
+    tune.add_argument("--w0", type=_number, default=0.2, help="initial vertical velocity, m/s (default 0.2)")
+    tune.add_argument("--popsize", type=_positive_integer, default=15,
+                      help="population = popsize x 3 candidates (default 15)")
+    tune.add_argument("--maxiter", type=_positive_integer, default=30, help="generations (default 30)")
+    tune.add_argument("--seed", type=_integer, default=0, help="seed of the search (default 0)")
+    tune.add_argument("--t-end", type=_number, dest="t_end", default=10.0,
+                      help="length of each cost run, s (default 10, as the paper)")
+    tune.add_argument("--step", type=_number, help="communication step, s (default: the PID scenario's)")
+    _cluster_options(tune)
+    _verification_commands(commands)
     return parser
+
+
+def _verification_commands(commands):
+    """regenerate-traces, verify and export-ssp: stored reference traces and other masters."""
+    regenerate = commands.add_parser("regenerate-traces", help="rebuild the stored reference traces (traces/)")
+    regenerate.add_argument("--trace", action="append", metavar="NAME", help="only this trace (repeatable)")
+    regenerate.add_argument("--out", type=Path, help="folder to write (default: the repository's traces/)")
+    regenerate.add_argument("--workers", type=_integer, default=2, help="solver processes (default 2)")
+    verify = commands.add_parser("verify", help="co-simulate stored scenarios and compare them with their traces")
+    which = verify.add_mutually_exclusive_group()
+    which.add_argument("--scenario", action="extend", nargs="+", metavar="NAME",
+                       help="stored traces by name (one or more; repeatable)")
+    which.add_argument("--all", action="store_true", help="every stored trace")
+    verify.add_argument("--step", type=_number, help="communication step, s (default 2e-3)")
+    verify.add_argument("--convergence", action="store_true",
+                        help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
+                             "hawkmoth_es_z2_w0_0.2)")
+    verify.add_argument("--traces", type=Path, help="folder of stored traces (default: the repository's traces/)")
+    verify.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    ssp = commands.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs included)")
+    _scenario_options(ssp)
+    ssp.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
 
 
 def _scenario(args):
@@ -166,9 +221,143 @@ def _species(_args):
     return 0
 
 
-COMMANDS = {"build": _build, "species": _species,
+def _cluster_inputs(args):
+    """FMU bytes for the cluster (built into the cache on first use); bad --fmu-dir is exit 2."""
+    from cosim.dask_runner import read_fmus
+
+    try:
+        return read_fmus(args.fmu_dir)
+    except FileNotFoundError as error:
+        raise UsageError(str(error)) from None
+
+
+def _sweep(args):
+    from cosim.dask_runner import ClusterError, content_hash, open_client, ship_fmus
+    from cosim.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
+
+    try:
+        sweep = load_sweep(args.sweep_file)
+        files = _cluster_inputs(args)
+        fmu_hash = content_hash(files)
+        ResultStore(args.out).check(fmu_hash)
+        with open_client(args.workers, args.scheduler) as client:
+            ship_fmus(client, files)
+            report = execute_sweep(sweep, args.out, client, fmu_hash, args.keep_traces, progress=True)
+    except (SweepError, ClusterError) as error:
+        raise UsageError(str(error)) from None
+    print("\n".join(summary_lines(report, sweep, args.out)))
+    return 1 if report.failed else 0
+
+
+def _fixed(value):
+    return "n/a" if value is None else f"{value:.2f}"
+
+
+def _tune_pid(args):
+    from cosim.dask_runner import ClusterError, open_client, ship_fmus
+    from cosim.tuning import pid_scenario, tune_pid, write_tuning
+
+    if args.seed < 0:
+        raise UsageError(f"seed must be >= 0, got {args.seed}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    pid_scenario(args.species, args.w0, args.t_end, args.step, (1.0, 1.0, 1.0))  # ScenarioError: exit 2
+    files = _cluster_inputs(args)
+    try:
+        with open_client(args.workers, args.scheduler) as client:
+            fmu_hash = ship_fmus(client, files)
+            result = tune_pid(client, fmu_hash, args.species, args.w0, args.popsize, args.maxiter, args.seed,
+                              args.t_end, args.step, progress=True)
+    except ClusterError as error:
+        raise UsageError(str(error)) from None
+    write_tuning(args.out, result)
+    print(f"{args.species}, w0 = {args.w0} m/s: kp = {result.gains[0]:.4e}, ki = {result.gains[1]:.4e}, "
+          f"kd = {result.gains[2]:.4e}, cost {result.cost:.6g} m^2 ({result.nfev} runs, {result.nit} generations, "
+          f"{result.wall_time_s:.0f} s) -> {args.out}")
+    for name, check in result.checks.items():
+        s = check["summary"]
+        metrics = (f"overshoot {_fixed(s['overshoot_pct'])} %, settling {_fixed(s['settling_time_s'])} s"
+                   if s["status"] == "ok" else s["message"])
+        print(f"  {name:<5} gains ({', '.join(f'{v:.4g}' for v in check['gains'].values())}): "
+              f"cost {check['cost']:.6g}; {check['t_end']:g} s run {s['status']}: {metrics}")
+    if result.cost >= result.failure_cost:
+        print("hoverfmu: no candidate completed its run; try other --w0, --t-end or a larger budget",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _regenerate_traces(args):
+    from cosim.traces import CATALOG, TRACES_DIR, regenerate
+
+    names = args.trace or list(CATALOG)
+    unknown = [name for name in names if name not in CATALOG]
+    if unknown:
+        raise UsageError(f"unknown trace {unknown[0]!r}; choose from {', '.join(CATALOG)}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    regenerate(names, args.out or TRACES_DIR, args.workers)
+    return 0
+
+
+def _verify(args):
+    from cosim import verify
+    from cosim.fmu_store import fmu_paths
+    from cosim.traces import TRACES_DIR, stored_names
+
+    folder = args.traces or TRACES_DIR
+    step = args.step  # None: each scenario at its controller's default step
+    if step is not None and step <= 0:
+        raise UsageError(f"step must be > 0 s, got {step!r}")
+    if not (args.convergence or args.all or args.scenario):
+        raise UsageError("give --scenario NAME ..., --all or --convergence")
+    names = stored_names(folder) if args.all else args.scenario or [verify.CONVERGENCE_SCENARIO]
+    if not names:
+        raise UsageError(f"no stored traces in {folder}")
+    try:
+        if step is not None:
+            verify.grid_ratio(step)
+        for name in names:
+            verify.load(name, folder)
+        fmu_paths(args.fmu_dir)  # a missing --fmu-dir is bad input, before any run
+        if args.convergence:
+            for name in names:
+                print(verify.convergence_table(name, verify.convergence(name, step, folder=folder,
+                                                                         fmu_dir=args.fmu_dir)))
+            return 0
+        results = verify.verify(names, step, folder, args.fmu_dir)
+    except (verify.VerifyError, FileNotFoundError) as error:
+        raise UsageError(str(error)) from None
+    print(verify.table(results, step))
+    return 0 if verify.all_passed(results) else 1
+
+
+def _export_ssp(args):
+    from cosim.fmu_store import fmu_paths
+    from cosim.ssp import export_ssp, models_needed
+    from fmus.build import BLOCKS
+
+    if args.out.suffix != ".ssp" or args.out.is_dir():
+        raise UsageError(f"--out must name a .ssp file, got {str(args.out)!r}")
+    scenario = _scenario(args)
+    needed = models_needed(scenario)  # ScenarioError for a block without an FMU
+    try:
+        paths = fmu_paths(args.fmu_dir)
+        blocks = tuple(m for m in needed if m in BLOCKS)
+        if blocks:  # from --fmu-dir when it has them, else built into the cache on demand
+            here = args.fmu_dir and all((args.fmu_dir / f"{m}.fmu").is_file() for m in blocks)
+            paths.update(fmu_paths(args.fmu_dir if here else None, blocks))
+    except FileNotFoundError as error:
+        raise UsageError(str(error)) from None
+    export_ssp(scenario, args.out, paths)
+    print(f"{args.out}: SSP 1.0 with {', '.join(needed)}, {scenario.t_end:g} s at step {scenario.step:g} s")
+    return 0
+
+
+COMMANDS = {"build": _build, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid,
             "run": lambda args: _run(args, "co-simulation"),
-            "reference": lambda args: _run(args, "reference")}
+            "reference": lambda args: _run(args, "reference"),
+            "regenerate-traces": _regenerate_traces, "verify": _verify, "export-ssp": _export_ssp}
 
 
 def main(argv=None):

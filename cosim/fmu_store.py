@@ -4,12 +4,13 @@
 three FMUs into ``$HOVERFMU_CACHE`` (default ``~/.cache/hoverfmu``) under a
 folder named by a hash of the sources that go into them, so an edit to a
 model or to ``fmus/common`` rebuilds, and concurrent processes never see a
-half-built folder (each builds aside and renames into place).
+half-built FMU (each builds aside and renames every file into place).
 """
 
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -19,8 +20,13 @@ from fmus.build import FMUS_DIR, MODELS, build_all_isolated
 
 
 def source_hash():
-    """Hash of every file packed into the FMUs, plus the pythonfmu version."""
+    """Hash of every file packed into the FMUs, the pythonfmu version and this interpreter.
+
+    The interpreter counts because the build records its libpython and home
+    in the FMUs for native hosts (``fmus.shim.python_config``).
+    """
     digest = hashlib.sha256(pythonfmu.__version__.encode())
+    digest.update(f"{sys.version}|{sys.base_prefix}".encode())
     for path in sorted([*FMUS_DIR.rglob("*.py"), *FMUS_DIR.rglob("*.c")]):
         digest.update(str(path.relative_to(FMUS_DIR)).encode())
         digest.update(path.read_bytes())
@@ -31,24 +37,27 @@ def cache_root():
     return Path(os.environ.get("HOVERFMU_CACHE", Path.home() / ".cache" / "hoverfmu"))
 
 
-def fmu_paths(directory=None):
-    """{model name: .fmu path}; builds into the cache when ``directory`` is None."""
+def fmu_paths(directory=None, names=tuple(MODELS)):
+    """{model name: .fmu path} of ``names`` (default: the three models).
+
+    Builds the missing ones into the cache when ``directory`` is None; the
+    block FMUs (``fmus.build.BLOCKS``) are built there on first request.
+    """
     if directory is not None:
-        paths = {name: Path(directory) / f"{name}.fmu" for name in MODELS}
+        paths = {name: Path(directory) / f"{name}.fmu" for name in names}
         missing = [str(p) for p in paths.values() if not p.is_file()]
         if missing:
             raise FileNotFoundError(f"FMU not found: {', '.join(missing)}")
         return paths
     folder = cache_root() / f"fmus-{source_hash()}"
-    if not all((folder / f"{name}.fmu").is_file() for name in MODELS):
-        folder.parent.mkdir(parents=True, exist_ok=True)
+    missing = [name for name in names if not (folder / f"{name}.fmu").is_file()]
+    if missing:
+        folder.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix="building-", dir=folder.parent))
         try:
-            build_all_isolated(staging)
-            try:
-                os.replace(staging, folder)
-            except OSError:  # another process finished first
-                pass
+            build_all_isolated(staging, missing)
+            for name in missing:  # one atomic rename per file: a reader never sees half an FMU
+                os.replace(staging / f"{name}.fmu", folder / f"{name}.fmu")
         finally:
             shutil.rmtree(staging, ignore_errors=True)
-    return {name: folder / f"{name}.fmu" for name in MODELS}
+    return {name: folder / f"{name}.fmu" for name in names}

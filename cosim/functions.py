@@ -5,12 +5,16 @@ t_k = k*h.  A block is specified by a small frozen dataclass (part of the
 system description) and instantiated for a run with :meth:`make`, which
 returns a callable taking the sample u_k and returning the value passed on.
 Blocks on one connection apply in the order listed.
+
+The delay and noise algorithms live in ``fmus/common/blocks.py``, shared with
+the TransportDelay and GaussianNoise FMUs that ``hoverfmu export-ssp`` puts
+in an exported system, so both mean the same thing.
 """
 
 from dataclasses import dataclass
-from math import floor, isfinite, sqrt
+from math import isfinite
 
-import numpy as np
+from fmus.common.blocks import commit_sample, delayed_value, noise_samples
 
 
 @dataclass(frozen=True)
@@ -35,39 +39,34 @@ class TransportDelay:
             raise ValueError(f"delay must be finite and >= 0 s, got {self.delay!r}")
 
     def make(self, step, n_steps):
-        return DelayLine(self.delay, step)
+        return DelayBlock(self.delay, step)
 
 
-class DelayLine:
-    """Runtime state of a :class:`TransportDelay` at a fixed step ``step`` (s)."""
+class DelayBlock:
+    """Runtime state of a :class:`TransportDelay`: the k-th call is the sample at t_k = k*step (s)."""
 
     def __init__(self, delay, step):
-        samples = delay / step
-        whole = floor(samples + 1e-9)
-        self.whole = whole
-        self.fraction = max(0.0, samples - whole) if samples - whole > 1e-9 else 0.0
-        self.size = whole + 2
-        self.buffer = None
+        self.delay = delay
+        self.step = step
+        self.samples = []
         self.count = 0
 
     def __call__(self, value):
-        if self.buffer is None:
-            self.buffer = [value] * self.size  # history before t = 0 is u(0)
-        k, size = self.count, self.size
-        self.buffer[k % size] = value
-        newer = self.buffer[(k - self.whole) % size]
-        older = self.buffer[(k - self.whole - 1) % size]
-        self.count = k + 1
-        return newer + self.fraction * (older - newer)
+        t = self.count * self.step
+        delayed = delayed_value(self.samples, t, value, self.delay)
+        commit_sample(self.samples, t, value, self.delay)
+        self.count += 1
+        return delayed
 
 
 @dataclass(frozen=True)
 class GaussianNoise:
     """Additive zero-mean Gaussian noise of a given variance, one draw per communication step.
 
-    The samples come from ``numpy.random.default_rng(seed)``, drawn for the
-    whole run when it starts, so a rerun with the same seed, step and length
-    is bit-identical.
+    The samples are :func:`fmus.common.blocks.noise_samples` (Box-Muller on
+    Python's seeded Mersenne Twister, the same in the GaussianNoise FMU),
+    drawn for the whole run when it starts, so a rerun with the same seed,
+    step and length is bit-identical.
 
     Parameters
     ----------
@@ -85,8 +84,7 @@ class GaussianNoise:
             raise ValueError(f"noise variance must be finite and >= 0, got {self.variance!r}")
 
     def make(self, step, n_steps):
-        rng = np.random.default_rng(self.seed)
-        return NoiseSource(rng.normal(0.0, sqrt(self.variance), n_steps + 1).tolist())
+        return NoiseSource(noise_samples(self.variance, self.seed, n_steps + 1))
 
 
 class NoiseSource:

@@ -27,8 +27,12 @@ fed to the controller's external input J_in (a, K as for wdot2: Table III has no
 WIRINGS = ("harmonic", "tau")
 PID_GAIN_SETS = ("hand", "ga")
 DEFAULT_STEP = 2e-3
-"""Default communication step, s: the largest tried that keeps every species
-within 0.1 % of the reference with the harmonic wiring (README, Accuracy)."""
+"""Default communication step of ES and open loop, s: the largest tried that keeps
+every species within 0.1 % of the reference with the harmonic wiring (README, Accuracy)."""
+DEFAULT_STEPS = {"es": DEFAULT_STEP, "open-loop": DEFAULT_STEP, "pid": 2.5e-4}
+"""PID: the paper's GA-optimal gains (25x the hand-tuned ones) make U move within a
+step while it is held: max|dz| is 3.6e-2 of max|z| at 2e-3 s, 2.6e-4 at 5e-4 s and
+6e-5 at 2.5e-4 s, where w also meets `hoverfmu verify`'s tolerances."""
 Z_BOUND = 1e3
 """A run whose |z| exceeds this (m) is declared diverged."""
 
@@ -61,7 +65,7 @@ class Scenario:
     objective: str = "z2"
     w0: float = 0.2
     t_end: float = 10.0
-    step: float = DEFAULT_STEP
+    step: float | None = None  # None: DEFAULT_STEPS[controller]
     delay: float = 0.0
     noise_var: float = 0.0
     seed: int = 0
@@ -76,6 +80,8 @@ class Scenario:
         _check_choice("controller", self.controller, CONTROLLERS)
         _check_choice("objective", self.objective, OBJECTIVES)
         _check_choice("wiring", self.wiring, WIRINGS)
+        if self.step is None:
+            object.__setattr__(self, "step", DEFAULT_STEPS[self.controller])
         if self.pid_gains is not None:
             _check_choice("pid_gains", self.pid_gains, PID_GAIN_SETS)
         for name in ("w0", "t_end", "step", "delay", "noise_var"):
@@ -177,8 +183,9 @@ def _defaults(scenario):
                           extrapolate=True, tau_hat0=0.0)
     else:
         kp, ki, kd = _pid_gains(scenario)
+        # de/dt from the plant's velocity (a rate sensor), as the reference has it: de/dt = w(t - d)
         controller = dict(kp=kp, ki=ki, kd=kd, z_desired=0.1, I_F=s["I_F"], f=s["f"], U0=0.0,
-                          extrapolate=True)
+                          extrapolate=True, rate_input=True)
     return plant, controller
 
 
@@ -275,8 +282,12 @@ def build_system(scenario):
     if feedback == "lift_to_weight":
         blocks.append(SquaredDeviation(1.0))  # the sensor: J = (L/(m g) - 1)^2
     actuation = HARMONIC_INPUTS if scenario.wiring == "harmonic" else ("tau",)
-    connections = (Connection(f"plant.{feedback}", f"controller.{_feedback_input(scenario)}", tuple(blocks)),) + tuple(
-        Connection(f"controller.{v}", f"plant.{v}") for v in actuation)
+    connections = (Connection(f"plant.{feedback}", f"controller.{_feedback_input(scenario)}", tuple(blocks)),)
+    if scenario.controller == "pid" and controller["rate_input"]:
+        # the velocity sensor shares the transport delay, not the altitude sensor's noise
+        delay = tuple(b for b in blocks if isinstance(b, TransportDelay))
+        connections += (Connection("plant.w", "controller.z_dot", delay),)
+    connections += tuple(Connection(f"controller.{v}", f"plant.{v}") for v in actuation)
     observed = {c: f"plant.{c}" for c in PLANT_COLUMNS}
     observed.update({c: f"controller.{c}" for c in CONTROLLER_COLUMNS[scenario.controller]})
     observed["sensed"] = f"controller.{_feedback_input(scenario)}"

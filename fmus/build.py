@@ -5,6 +5,10 @@ species data, FMI plumbing) and pythonfmu's own Python files, so it imports
 nothing from this repository at run time.  pythonfmu 0.7 writes no units, so
 the model description is completed here from each model's ``VARIABLES`` table:
 a ``unit`` on every physical Real and the matching ``UnitDefinitions``.
+
+With a C compiler the status shim goes in front of pythonfmu's binary and the
+building interpreter's libpython and home are recorded, so the FMUs also load
+in native (C/C++) hosts; without one they need a Python host.
 """
 
 import importlib
@@ -18,7 +22,7 @@ from xml.etree import ElementTree
 from pythonfmu.builder import FmuBuilder
 
 from fmus.common.fmi import UNITS
-from fmus.shim import compile_shim, install_shim
+from fmus.shim import compile_shim, install_shim, python_config
 
 FMUS_DIR = Path(__file__).resolve().parent
 MODELS = {
@@ -27,12 +31,18 @@ MODELS = {
     "EsController": ("es_controller", "fmus.es_controller.EsController"),
     "PidController": ("pid_controller", "fmus.pid_controller.PidController"),
 }
+BLOCKS = {
+    # FMUs of the master's function blocks, built on demand (hoverfmu export-ssp)
+    "TransportDelay": ("transport_delay", "fmus.transport_delay.TransportDelay"),
+    "GaussianNoise": ("gaussian_noise", "fmus.gaussian_noise.GaussianNoise"),
+}
+ALL_MODELS = {**MODELS, **BLOCKS}
 FMU_OPTIONS = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True)
 
 
 def model_class(name):
     """The Python class of a model, for its ``VARIABLES`` table."""
-    module = importlib.import_module(MODELS[name][1])
+    module = importlib.import_module(ALL_MODELS[name][1])
     return getattr(module, name)
 
 
@@ -61,8 +71,9 @@ def _complete_description(description_xml, variables):
         unit = ElementTree.SubElement(definitions, "Unit", name=name)
         ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
     # Schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
-    position = list(root).index(root.find("CoSimulation")) + 1
-    root.insert(position, definitions)
+    if used:  # the schema wants at least one Unit in UnitDefinitions
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, definitions)
     # Outputs are 'calculated' at initialization, so FMI 2.0 wants them listed here too.
     structure = root.find("ModelStructure")
     outputs = structure.find("Outputs")
@@ -91,12 +102,14 @@ def build_fmu(name, out_dir, shim=None):
 
     ``shim`` is a compiled status shim (:func:`fmus.shim.compile_shim`) to put
     in front of pythonfmu's Linux binary, or None to keep that binary alone.
+    With the shim, this interpreter's libpython and home are recorded for
+    native hosts (:func:`fmus.shim.python_config`).
     """
-    if name not in MODELS:
-        raise KeyError(f"unknown FMU {name!r}; choose one of {', '.join(MODELS)}")
+    if name not in ALL_MODELS:
+        raise KeyError(f"unknown FMU {name!r}; choose one of {', '.join(ALL_MODELS)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    folder, _ = MODELS[name]
+    folder, _ = ALL_MODELS[name]
     script = FMUS_DIR / folder / f"{name}.py"
     with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
         staged = _stage_common(Path(tmp))
@@ -109,7 +122,7 @@ def build_fmu(name, out_dir, shim=None):
                                           documentation_folder=documentation, **FMU_OPTIONS))
         _rewrite_description(built, model_class(name).VARIABLES)
         if shim is not None:
-            install_shim(built, shim)
+            install_shim(built, shim, python_config())
         target = out_dir / f"{name}.fmu"
         partial = target.with_suffix(".fmu.part")
         shutil.move(str(built), str(partial))
@@ -117,21 +130,27 @@ def build_fmu(name, out_dir, shim=None):
     return target
 
 
-def build_all(out_dir):
-    """Build every FMU into ``out_dir``, with the status shim when a C compiler exists.
+def build_all(out_dir, names=tuple(MODELS)):
+    """Build the FMUs ``names`` (default: the three models) into ``out_dir``.
 
-    Returns {name: path}.  Without a compiler the FMUs still work; their
-    errors then arrive as logged messages with fmi2OK/fmi2Discard statuses.
+    With a C compiler each gets the status shim and loads in native hosts too.
+    Returns {name: path}.  Without a compiler the FMUs still work in Python
+    hosts; their errors then arrive as logged messages with fmi2OK/fmi2Discard
+    statuses.  Either limitation is printed as a ``note:`` line.
     """
     with tempfile.TemporaryDirectory(prefix="hoverfmu_shim_") as tmp:
         shim = compile_shim(tmp)
         if shim is None:
-            print("note: no C compiler: FMUs built without the status shim "
-                  "(errors are logged, but calls return fmi2OK/fmi2Discard)")
-        return {name: build_fmu(name, out_dir, shim) for name in MODELS}
+            print("note: no C compiler: FMUs built without the status shim; they need a Python host "
+                  "(fmpy or another Python master), and their errors are logged while calls return "
+                  "fmi2OK/fmi2Discard")
+        elif python_config() is None:
+            print("note: this Python has no shared libpython: the FMUs need a Python host "
+                  "(native C/C++ hosts cannot start their embedded Python)")
+        return {name: build_fmu(name, out_dir, shim) for name in names}
 
 
-def build_all_isolated(out_dir):
+def build_all_isolated(out_dir, names=tuple(MODELS)):
     """:func:`build_all` in a child interpreter; return {name: path}.
 
     pythonfmu's builder imports each model module under its bare name and
@@ -143,18 +162,18 @@ def build_all_isolated(out_dir):
     import sys
 
     out_dir = Path(out_dir)
-    result = subprocess.run([sys.executable, "-m", "fmus.build", str(out_dir)],
+    result = subprocess.run([sys.executable, "-m", "fmus.build", str(out_dir), *names],
                             capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"building the FMUs failed: {result.stderr.strip().splitlines()[-1:]}")
     for line in result.stdout.splitlines():
         if line.startswith("note:"):
             print(line)
-    return {name: out_dir / f"{name}.fmu" for name in MODELS}
+    return {name: out_dir / f"{name}.fmu" for name in names}
 
 
 if __name__ == "__main__":
     import sys
 
-    for model, path in build_all(sys.argv[1]).items():
+    for model, path in build_all(sys.argv[1], tuple(sys.argv[2:]) or tuple(MODELS)).items():
         print(f"{model}: {path}")

@@ -30,3 +30,13 @@ def paper_source():
     if not files:
         pytest.skip(f"paper source not found in {SEED}")
     return files[0].read_text()
+
+
+@pytest.fixture(scope="session")
+def block_fmu_dir(tmp_path_factory):
+    """The function-block FMUs (TransportDelay, GaussianNoise), built once, in a child process."""
+    from fmus.build import BLOCKS, build_all_isolated
+
+    out = tmp_path_factory.mktemp("block_fmus")
+    build_all_isolated(out, tuple(BLOCKS))
+    return out

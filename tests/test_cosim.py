@@ -64,8 +64,9 @@ def test_es_flapping_amplitude_near_the_paper(fmu_dir):
 def test_controller_swap_by_one_option(fmu_dir):
     finals = {}
     for controller in ("es", "pid", "open-loop"):
-        result, summary = run(Scenario(controller=controller, t_end=2.0), fmu_dir)
-        assert summary["status"] == "ok" and result.data.shape[0] == 1001
+        scenario = Scenario(controller=controller, t_end=2.0)
+        result, summary = run(scenario, fmu_dir)
+        assert summary["status"] == "ok" and result.data.shape[0] == round(2.0 / scenario.step) + 1
         finals[controller] = summary["final_z"]
     assert len(set(finals.values())) == 3
 

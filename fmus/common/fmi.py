@@ -20,6 +20,7 @@ Error reporting
     importer sees the logged error (with logging on) and the Discard.
 """
 
+from copy import deepcopy
 from math import isfinite
 from typing import NamedTuple
 
@@ -109,6 +110,8 @@ class HoverSlave(Fmi2Slave):
             _register(self, var)
         for vr, var in self.vars.items():
             self._names[vr] = var.name
+        for name in self.INTERNAL_STATE:
+            setattr(self, name, None)  # set by initialize(); None keeps an early state save valid
         self.time = 0.0
         self.initialized = False
         self.error = ""  # set once the instance can no longer step
@@ -189,11 +192,18 @@ class HoverSlave(Fmi2Slave):
         self.update_outputs()
 
     # --- FMU state (fmi2Get/SetFMUstate, serialization) -------------------
+    # Internal state must be plain data (numbers, strings, None, lists):
+    # pythonfmu serializes the state as JSON.  It is copied both ways, so a
+    # saved state is never changed by stepping on, and can be restored twice.
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
         for name in ("time", "initialized", "error") + self.INTERNAL_STATE:
-            state[name] = getattr(self, name)
+            state[name] = deepcopy(getattr(self, name))
         return state
+
+    def _set_fmu_state(self, state):
+        super()._set_fmu_state(deepcopy(state))
+        self.restored()
 
     # --- to be implemented by each model ----------------------------------
     def validate(self):
@@ -211,3 +221,6 @@ class HoverSlave(Fmi2Slave):
     def state_values(self):
         """The continuous state, checked for finiteness after every step."""
         return ()
+
+    def restored(self):
+        """Rebuild anything derived from the internal state after fmi2SetFMUstate."""

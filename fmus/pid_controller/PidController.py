@@ -15,9 +15,9 @@ HAND_TUNED_GAINS = (3.66e-3, 2.936e-3, 2.00e-3)
 class PidController(HoverSlave):
     """PID on the flapping amplitude: U = U0 + kp*e + ki*int(e) + kd*de/dt, e = z - z_desired, tau = (U/I_F)*cos(Omega*t).
 
-    de/dt comes from the sampled error (backward differences).  With extrapolate
-    on, U over the coming step is its mean under a quadratic extrapolation of e
-    through the last three samples.
+    de/dt comes from the sampled error (backward differences) or, with
+    rate_input on, from a measured velocity z_dot.  With extrapolate on, U over
+    the coming step is its mean under a quadratic extrapolation of e.
     """
 
     VARIABLES = (
@@ -28,8 +28,10 @@ class PidController(HoverSlave):
         Var("I_F", "parameter", H["I_F"], "kg.m2", "Wing flapping moment of inertia (actuation is U/I_F)"),
         Var("f", "parameter", H["f"], "Hz", "Flapping frequency, Omega = 2*pi*f"),
         Var("U0", "parameter", 0.0, "N.m", "Feed-forward flapping amplitude"),
-        Var("extrapolate", "parameter", True, None, "Hold U over a step at its mean under a quadratic extrapolation of the sampled error"),
+        Var("extrapolate", "parameter", True, None, "Hold U over a step at its mean under a quadratic extrapolation of the error"),
+        Var("rate_input", "parameter", False, None, "Take de/dt from the input z_dot (a velocity sensor) instead of differencing z"),
         Var("z", "input", 0.0, "m", "Measured altitude"),
+        Var("z_dot", "input", 0.0, "m/s", "Measured vertical velocity (used when rate_input is true)"),
         Var("tau", "output", 0.0, "rad/s2", "Actuation at the current time (for a zero-order-hold wiring)"),
         Var("tau_bias", "output", 0.0, "rad/s2", "Exact actuation over the coming step: constant part (always 0)"),
         Var("tau_sin", "output", 0.0, "rad/s2", "Exact actuation over the coming step: sin(Omega*t) amplitude (always 0)"),
@@ -38,7 +40,7 @@ class PidController(HoverSlave):
         Var("e", "output", 0.0, "m", "Error z - z_desired"),
         Var("e_integral", "output", 0.0, "m.s", "Integral of the error"),
     )
-    INTERNAL_STATE = ("_omega", "_e_history", "_h_previous")
+    INTERNAL_STATE = ("_omega", "_e_history", "_rate_previous", "_h_previous")
 
     def validate(self):
         self.require(self.I_F > 0.0, f"I_F = {self.I_F!r} kg.m2 must be > 0")
@@ -48,43 +50,47 @@ class PidController(HoverSlave):
         self._omega = 2.0 * pi * self.f
         self.e_integral = 0.0
         self._e_history = []  # the last two sampled errors, newest first
+        self._rate_previous = None  # the last measured z_dot (rate_input)
         self._h_previous = None
 
     def _error_polynomial(self):
-        """e now, and the slope and curvature of the samples: e(s) ~ e + d1*s + c*(s^2 + h*s)/2.
+        """e now and the local model e(t + s) ~ e + r*s + c*s^2/2 from the samples.
 
-        d1 is the backward difference (the slope at t - h/2) and c the second
-        difference; both are 0 until enough samples exist.
+        Differencing: r and c from the last three samples of e (backward first
+        and second differences).  rate_input: r = z_dot, c from its last two
+        samples.  Terms without enough samples are 0.
         """
         e = self.z - self.z_desired
-        h, history = self._h_previous, self._e_history
-        d1 = (e - history[0]) / h if history else 0.0
+        h = self._h_previous or 0.0
+        if self.rate_input:
+            rate = self.z_dot
+            c = (rate - self._rate_previous) / h if self._rate_previous is not None else 0.0
+            return e, rate, c
+        history = self._e_history
+        d1 = (e - history[0]) / h if history else 0.0  # slope at t - h/2
         c = (d1 - (history[0] - history[1]) / h) / h if len(history) > 1 else 0.0
-        return e, d1, c, h or 0.0
-
-    def _rate_now(self):
-        e, d1, c, h = self._error_polynomial()
-        return e, d1 + 0.5 * c * h
+        return e, d1 + 0.5 * c * h, c
 
     def _means_over_step(self, h):
         """Mean of e, int(e) and de/dt over a coming step of length h."""
-        e, d1, c, _ = self._error_polynomial()
+        e, rate, c = self._error_polynomial()
         if not self.extrapolate:
-            return e, self.e_integral, d1
-        e_mean = e + 0.5 * h * d1 + 5.0 / 12.0 * c * h * h
-        integral_mean = self.e_integral + 0.5 * h * e + h * h * d1 / 6.0
-        return e_mean, integral_mean, d1 + c * h
+            return e, self.e_integral, rate
+        e_mean = e + 0.5 * h * rate + c * h * h / 6.0
+        integral_mean = self.e_integral + 0.5 * h * e + h * h * rate / 6.0
+        return e_mean, integral_mean, rate + 0.5 * c * h
 
     def step(self, t, h):
         e_mean = self._means_over_step(h)[0]
         self.e_integral += h * e_mean
         self._e_history = [self.z - self.z_desired] + self._e_history[:1]
+        self._rate_previous = self.z_dot
         self._h_previous = h
 
     def update_outputs(self):
-        e, e_dot = self._rate_now()
+        e, rate, _ = self._error_polynomial()
         self.e = e
-        self.U = physics.pid_amplitude(e, self.e_integral, e_dot, self.kp, self.ki, self.kd, self.U0)
+        self.U = physics.pid_amplitude(e, self.e_integral, rate, self.kp, self.ki, self.kd, self.U0)
         self.tau = physics.pid_torque(self.time, self.U, self.I_F, self._omega)
         e_mean, integral_mean, rate_mean = self._means_over_step(self._h_previous or 0.0)
         U_step = physics.pid_amplitude(e_mean, integral_mean, rate_mean, self.kp, self.ki, self.kd, self.U0)

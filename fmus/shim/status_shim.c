@@ -17,7 +17,11 @@
  *   - turns fmi2OK/fmi2Warning/fmi2Discard into fmi2Error when an error was
  *     logged during the call;
  *   - after fmi2Fatal never calls into the real instance again (freeing it
- *     would release the Python model a second time and crash the process).
+ *     would release the Python model a second time and crash the process);
+ *   - in a process without Python (a native C/C++ host), first loads
+ *     libpython with RTLD_GLOBAL and sets PYTHONHOME, so that pythonfmu's
+ *     binary, which does not link libpython, can start the interpreter
+ *     itself (see prepare_python).
  *
  * Build: cc -std=c99 -Wall -Wextra -O2 -shared -fPIC -I<fmpy>/c-code
  *           -o status_shim.so status_shim.c -ldl
@@ -30,10 +34,12 @@
 #endif
 
 #include <dlfcn.h>
+#include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -130,6 +136,8 @@ static const struct { const char *symbol; void *slot; } symbols[] = {
 #undef ENTRY
 
 static void *real_handle;  /* dlopen handle, NULL until loaded */
+static int host_python;    /* the process had its own Python before we looked */
+static void (*real_finalize)(void); /* pythonfmu's finalizePythonInterpreter, if exported */
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 static const char real_suffix[] = "_pythonfmu.so";
 
@@ -137,9 +145,11 @@ static const char real_suffix[] = "_pythonfmu.so";
    library that exports the same fmi2* names was loaded first (global). */
 static const char shim_anchor = 0;
 
-/* Write the real binary's path (own path, ".so" -> "_pythonfmu.so") to
-   out[size]; on failure write the reason and return 0. */
-static int real_path(char *out, size_t size)
+/* Write to out[size] the shim's own path, shortened, followed by `tail`:
+   levels = 0 drops only the ".so" suffix, levels = n > 0 drops the last n
+   path components (3: from binaries/linux64/<id>.so to the FMU's folder).
+   On failure write the reason and return 0. */
+static int path_beside(char *out, size_t size, int levels, const char *tail)
 {
     Dl_info info;
     size_t n;
@@ -149,13 +159,156 @@ static int real_path(char *out, size_t size)
         return 0;
     }
     n = strlen(info.dli_fname);
-    if (n < 3 || strcmp(info.dli_fname + n - 3, ".so") != 0
-        || n - 3 + sizeof real_suffix > size) {
-        snprintf(out, size, "unexpected status shim path %s", info.dli_fname);
+    if (levels == 0) {
+        if (n < 3 || strcmp(info.dli_fname + n - 3, ".so") != 0) {
+            snprintf(out, size, "unexpected status shim path %s", info.dli_fname);
+            return 0;
+        }
+        n -= 3;
+    }
+    for (; levels > 0; levels--) {
+        while (n > 0 && info.dli_fname[n - 1] != '/')
+            n--;
+        if (n == 0) {
+            snprintf(out, size, "unexpected status shim path %s", info.dli_fname);
+            return 0;
+        }
+        n--; /* drop the '/' too */
+    }
+    if (n + strlen(tail) + 1 > size) {
+        snprintf(out, size, "status shim path too long: %s", info.dli_fname);
         return 0;
     }
-    memcpy(out, info.dli_fname, n - 3);
-    memcpy(out + n - 3, real_suffix, sizeof real_suffix);
+    memcpy(out, info.dli_fname, n);
+    strcpy(out + n, tail);
+    return 1;
+}
+
+/* Write the real binary's path (own path, ".so" -> "_pythonfmu.so") to
+   out[size]; on failure write the reason and return 0. */
+static int real_path(char *out, size_t size)
+{
+    return path_beside(out, size, 0, real_suffix);
+}
+
+/* ---- Python for native hosts -------------------------------------------- */
+
+/* pythonfmu 0.7's Linux binary uses the Python C API but does not link
+   libpython: it expects to be loaded into a process that already has Python
+   (fmpy, any Python master).  A native host (a C/C++ tool) has none, and
+   loading the binary fails with "undefined symbol: _Py_NoneStruct".
+   So, only when the process has no Python (no global Py_IsInitialized):
+     - libpython is loaded with RTLD_NOW | RTLD_GLOBAL, which resolves the
+       binary's Python symbols and those of the extension modules the
+       interpreter imports later (math, _struct, ...);
+     - PYTHONHOME is set to the building interpreter's base prefix unless
+       the user set one, so the embedded interpreter finds its standard
+       library;
+   pythonfmu's binary then initializes the interpreter itself.  The paths
+   come from resources/hoverfmu_python.txt (written by the build, lines
+   "libpython=PATH", "home=PATH" and "stdlib=lib/pythonX.Y", the standard
+   library relative to the home); $HOVERFMU_LIBPYTHON overrides the
+   library, $PYTHONHOME the home.  The home is checked first: with a wrong
+   one Py_Initialize aborts the whole host process.  libpython is never
+   unloaded: an interpreter cannot be unloaded and loaded again safely. */
+static const char python_config[] = "/resources/hoverfmu_python.txt";
+
+typedef struct {
+    char libpython[4096];
+    char home[4096];
+    char stdlib[256];
+} PythonConfig;
+
+/* Copy value into a field of `size` bytes if it fits (else leave it empty). */
+static void set_field(char *field, size_t size, const char *value)
+{
+    if (strlen(value) < size)
+        strcpy(field, value);
+}
+
+/* Read the "key=value" lines of the config; absent keys stay empty. */
+static void read_python_config(PythonConfig *config)
+{
+    char path[4096], line[4200];
+    FILE *file;
+
+    memset(config, 0, sizeof *config);
+    if (!path_beside(path, sizeof path, 3, python_config))
+        return;
+    file = fopen(path, "r");
+    if (file == NULL)
+        return;
+    while (fgets(line, sizeof line, file) != NULL) {
+        char *value = strchr(line, '=');
+
+        if (line[0] == '#' || value == NULL)
+            continue;
+        *value++ = '\0';
+        value[strcspn(value, "\r\n")] = '\0';
+        if (strcmp(line, "libpython") == 0)
+            set_field(config->libpython, sizeof config->libpython, value);
+        else if (strcmp(line, "home") == 0)
+            set_field(config->home, sizeof config->home, value);
+        else if (strcmp(line, "stdlib") == 0)
+            set_field(config->stdlib, sizeof config->stdlib, value);
+    }
+    fclose(file);
+}
+
+/* Check that the interpreter will find its standard library under `home`
+   (PYTHONHOME may be "prefix:exec_prefix"); on failure put the reason in
+   why[size] and return 0. */
+static int check_home(const char *home, const char *stdlib, char *why, size_t size)
+{
+    char probe[8500];
+    size_t prefix = strcspn(home, ":");
+
+    if (stdlib[0] == '\0')
+        return 1; /* nothing recorded to check against */
+    snprintf(probe, sizeof probe, "%.*s/%s/os.py", (int)prefix, home, stdlib);
+    if (access(probe, R_OK) == 0)
+        return 1;
+    snprintf(why, size, "Python home %s has no %s/os.py (the embedded interpreter would abort "
+             "the process): set PYTHONHOME to an installation of the FMU's Python version",
+             home, stdlib);
+    return 0;
+}
+
+/* Make Python available to pythonfmu's binary (see above); on failure put
+   the reason in why[size] and return 0. */
+static int prepare_python(char *why, size_t size)
+{
+    static PythonConfig config; /* large: not on the host's stack */
+    const char *library = getenv("HOVERFMU_LIBPYTHON"), *home = getenv("PYTHONHOME");
+
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL) {
+        host_python = 1;
+        return 1; /* a Python process: its interpreter is used */
+    }
+    read_python_config(&config);
+    if (library == NULL || library[0] == '\0')
+        library = config.libpython;
+    if (home == NULL || home[0] == '\0')
+        home = config.home;
+    if (library[0] == '\0') {
+        snprintf(why, size, "this process has no Python, and no libpython is recorded in "
+                 "resources/hoverfmu_python.txt or given in HOVERFMU_LIBPYTHON "
+                 "(the FMU was built without native-host support: load it from a Python host)");
+        return 0;
+    }
+    if (home[0] != '\0' && !check_home(home, config.stdlib, why, size))
+        return 0;
+    if (dlopen(library, RTLD_NOW | RTLD_GLOBAL) == NULL) {
+        const char *error = dlerror();
+        snprintf(why, size, "this process has no Python and loading libpython failed: %s "
+                 "(set HOVERFMU_LIBPYTHON to a libpython of the FMU's Python version)",
+                 error != NULL ? error : library);
+        return 0;
+    }
+    if (home == config.home && home[0] != '\0' && setenv("PYTHONHOME", home, 1) != 0) {
+        snprintf(why, size, "cannot set PYTHONHOME: %s", strerror(errno));
+        return 0;
+    }
     return 1;
 }
 
@@ -165,11 +318,14 @@ static int open_real(char *why, size_t size)
 {
     char path[4096];
     size_t i;
+    void *address;
 
     if (!real_path(path, sizeof path)) {
         snprintf(why, size, "%s", path);
         return 0;
     }
+    if (!prepare_python(why, size))
+        return 0;
     real_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (real_handle == NULL) {
         const char *error = dlerror();
@@ -178,7 +334,7 @@ static int open_real(char *why, size_t size)
         return 0;
     }
     for (i = 0; i < sizeof symbols / sizeof symbols[0]; i++) {
-        void *address = dlsym(real_handle, symbols[i].symbol);
+        address = dlsym(real_handle, symbols[i].symbol);
         if (address == NULL) {
             snprintf(why, size, "%s lacks %s", path, symbols[i].symbol);
             dlclose(real_handle);
@@ -187,6 +343,8 @@ static int open_real(char *why, size_t size)
         }
         memcpy(symbols[i].slot, &address, sizeof address); /* POSIX: same size */
     }
+    address = dlsym(real_handle, "finalizePythonInterpreter");
+    memcpy(&real_finalize, &address, sizeof address);
     return 1;
 }
 
@@ -205,13 +363,29 @@ static int load_real(const fmi2CallbackFunctions *functions, fmi2String name)
     return ok;
 }
 
-/* Unload the real binary with the shim, as an importer without the shim
-   would have unloaded it (GNU attribute; the shim targets linux64 only). */
-__attribute__((destructor)) static void unload_real(void)
+/* Instances alive in this process.  pythonfmu's binary cannot be unloaded
+   (its C++ "unique" symbols make it NODELETE), so its exit-time clean-up runs
+   from exit(): the static shared_ptr holding its PyState is destroyed first,
+   then its ELF destructor assigns nullptr to that destroyed shared_ptr and
+   releases the PyState a second time, corrupting the heap (seen as aborts at
+   exit of Python hosts, and under valgrind as a use after free in
+   finalizePythonInterpreter).  When the last instance of a Python host is
+   freed we call that clean-up ourselves, while the shared_ptr is alive; the
+   exit-time call then finds it empty.  pythonfmu re-creates its PyState on the
+   next fmi2Instantiate.  A native host keeps its interpreter (finalizing it
+   would end Python for the whole process), and nothing is touched after an
+   fmi2Fatal. */
+static int live_instances = 0;
+static int poisoned = 0; /* an instance went fatal */
+
+static void count_instance(int change, int fatal)
 {
-    if (real_handle != NULL)
-        dlclose(real_handle);
-    real_handle = NULL;
+    pthread_mutex_lock(&load_lock);
+    live_instances += change;
+    poisoned = poisoned || fatal;
+    if (live_instances == 0 && host_python && !poisoned && real_finalize != NULL)
+        real_finalize();
+    pthread_mutex_unlock(&load_lock);
 }
 
 /* ---- instances ---------------------------------------------------------- */
@@ -348,6 +522,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
         free_instance(s);
         return NULL;
     }
+    count_instance(+1, 0);
     return s;
 }
 
@@ -355,12 +530,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
 void fmi2FreeInstance(fmi2Component c)
 {
     Instance *s = (Instance *)c;
+    int fatal;
 
     if (s == NULL)
         return;
-    if (!s->fatal)
+    fatal = s->fatal;
+    if (!fatal)
         real.FreeInstance(s->component);
     free_instance(s);
+    count_instance(-1, fatal);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,

@@ -1,0 +1,282 @@
+"""Our FMUs in other masters: libcosim (the Open Simulation Platform's C++ master), fmpy's
+``simulate`` on the plant alone, and fmpy's SSP simulator on an archive from ``export-ssp``.
+
+libcosim and fmpy's SSP simulator are Jacobi masters: every FMU steps with
+the inputs of the previous communication point, so the controller sees z one
+step late.  That costs accuracy at second order in the step (measured,
+hawkmoth, 1 s: 3.2e-3 of max|z| at 2 ms, 8.2e-4 at 1 ms, 2.1e-4 at 0.5 ms),
+so libcosim is compared at 0.5 ms, where the lag is well inside the verify
+tolerance.  fmpy's SSP simulator also starts every connection at 0, so the
+plant flaps unforced through the first step, which shifts the flapping phase
+for the rest of the run (6.7 % of max|z| at 2 ms, 4.1 % at 1 ms); it is
+checked against that algorithm exactly, and to converge towards our master.
+
+libcosim runs in a child process: an execution torn down by the interpreter
+at exit has been seen to abort (heap corruption) in its destructors.
+"""
+
+import importlib.util
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from cosim import Scenario, run
+from cosim.execution import simulate
+from cosim.scenario import build_system, resolve
+from cosim.slave import FmuSlave
+from cosim.ssp import export_ssp, fmu_system
+from cosim.traces import StoredTrace, paths
+from cosim.verify import compare, compare_signals
+
+TESTS = Path(__file__).resolve().parent
+REPO = TESTS.parent
+JACOBI_STEP = 5e-4
+requires_libcosim = pytest.mark.skipif(
+    importlib.util.find_spec("libcosimpy") is None,
+    reason="libcosimpy is not installed: pip install -e '.[masters]' (it comes as prebuilt wheels, and "
+           "`make setup` leaves it out where pip finds none for this machine)")
+
+
+@pytest.fixture(scope="module")
+def all_fmus(fmu_dir, block_fmu_dir):
+    found = {p.stem: p for p in [*fmu_dir.glob("*.fmu"), *block_fmu_dir.glob("*.fmu")]}
+    return found
+
+
+def run_child(function, *args):
+    """Run ``test_masters.<function>(*args)`` in a fresh interpreter; return its JSON result."""
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import test_masters; "
+            f"print(json.dumps(test_masters.{function}(*sys.argv[2:])))")
+    result = subprocess.run([sys.executable, "-c", code, str(TESTS), *map(str, args)], cwd=REPO,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, f"exit code {result.returncode}\n{result.stderr[-3000:]}"
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+# --- libcosim (in the child) -------------------------------------------------------------
+
+def _libcosim_record(execution, slave, step, t_end):
+    """Step a libcosim execution to t_end, recording the plant's z and w after every step."""
+    from libcosimpy.CosimObserver import CosimObserver
+
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    t, z, w = [], [], []
+    for k in range(1, round(float(t_end) / float(step)) + 1):
+        assert execution.step(), execution.status()
+        values = observer.last_real_values(slave, [refs["z"], refs["w"]])
+        t.append(k * float(step))
+        z.append(values[0])
+        w.append(values[1])
+    del observer
+    return {"t": t, "z": z, "w": w}
+
+
+def libcosim_wired(plant_fmu, es_fmu, step, t_end):
+    """Child: plant + ES wired through libcosim's C API (harmonic wiring)."""
+    import gc
+
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_step_size(round(float(step) * 1e9))  # ns
+    plant = execution.add_local_slave(CosimLocalSlave(plant_fmu, "plant"))
+    controller = execution.add_local_slave(CosimLocalSlave(es_fmu, "controller"))
+    vp = {v.name: v.valueReference for v in read_model_description(plant_fmu).modelVariables}
+    vc = {v.name: v.valueReference for v in read_model_description(es_fmu).modelVariables}
+    execution.connect_real_variables(plant, vp["z"], controller, vc["z"])
+    for name in ("tau_bias", "tau_sin", "tau_cos"):
+        execution.connect_real_variables(controller, vc[name], plant, vp[name])
+    recorded = _libcosim_record(execution, plant, step, t_end)
+    del execution
+    gc.collect()
+    return recorded
+
+
+def libcosim_ssp(archive, t_end):
+    """Child: an exported SSP archive loaded by libcosim (its step from the OSP annotation)."""
+    import gc
+
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(archive)
+    plant = execution.slave_index_from_instance_name("plant")
+    recorded = _libcosim_record(execution, plant, JACOBI_STEP, t_end)
+    del execution
+    gc.collect()
+    return recorded
+
+
+def assert_within_verify_tolerance(recorded, ours, frequency):
+    """libcosim records from t = h; our master from t = 0."""
+    t = np.array(recorded["t"])
+    assert np.allclose(t, ours.column("time")[1:], rtol=0, atol=1e-9)
+    checks = compare_signals(t, np.array(recorded["z"]), np.array(recorded["w"]), ours.column("z")[1:],
+                             ours.column("w")[1:], frequency)
+    assert all(c.passed for c in checks), checks
+
+
+@requires_libcosim
+def test_libcosim_runs_plant_and_es_as_our_master_does(fmu_dir):
+    scenario = Scenario(t_end=5.0, step=JACOBI_STEP)
+    recorded = run_child("libcosim_wired", fmu_dir / "FlappingPlant.fmu", fmu_dir / "EsController.fmu",
+                         scenario.step, scenario.t_end)
+    ours, _ = run(scenario, fmu_dir)
+    assert_within_verify_tolerance(recorded, ours, 26.3)
+
+
+@requires_libcosim
+def test_libcosim_runs_the_exported_ssp_with_its_delay_fmu(all_fmus, fmu_dir, tmp_path):
+    scenario = Scenario(t_end=3.0, step=JACOBI_STEP, delay=0.047)
+    archive = export_ssp(scenario, tmp_path / "delay.ssp", all_fmus)
+    recorded = run_child("libcosim_ssp", archive, scenario.t_end)
+    ours, _ = run(scenario, fmu_dir)
+    assert_within_verify_tolerance(recorded, ours, 26.3)
+
+
+# --- fmpy simulate: the plant alone, driven by the stored input file ----------------------
+
+def test_fmpy_simulate_of_the_plant_with_the_input_file_matches_the_reference(fmu_dir, tmp_path):
+    name = "hawkmoth_open_loop_trim"
+    trace, files = StoredTrace(name), paths(name)
+    options = dict(line.split(",") for line in files["opt"].read_text().splitlines())
+    out = tmp_path / "plant.csv"
+    result = subprocess.run(
+        [str(Path(sys.executable).parent / "fmpy"), "simulate", str(fmu_dir / "FlappingPlant.fmu"),
+         "--input-file", str(files["input"]), "--start-time", options["StartTime"],
+         "--stop-time", options["StopTime"], "--output-interval", options["StepSize"],
+         "--output-variables", "z", "w", "--output-file", str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    checks = compare(trace, data["time"], data["z"], data["w"])
+    assert all(c.passed for c in checks), checks
+
+
+# --- SSP export ---------------------------------------------------------------------------------
+
+def ssp_parameters(archive):
+    """{component: {name: (type, value text)}} from the archive's ParameterBindings."""
+    from fmpy.ssp.ssd import read_ssd
+    from fmpy.ssp.simulation import find_components
+
+    ssd = read_ssd(str(archive))  # validates against the SSP 1.0 schema
+    return {c.name: {p.name: (p.type, p.value) for b in c.parameterBindings for s in b.parameterValues
+                     for p in s.parameters}
+            for c in find_components(ssd.system)}
+
+
+def test_exported_archive_holds_the_system_and_every_parameter(all_fmus, tmp_path):
+    scenario = Scenario(t_end=2.0, delay=0.047, noise_var=1e-6, seed=4)
+    archive = export_ssp(scenario, tmp_path / "noisy.ssp", all_fmus)
+    with zipfile.ZipFile(archive) as content:
+        names = set(content.namelist())
+        ssd = content.read("SystemStructure.ssd").decode()
+    assert names == {"SystemStructure.ssd", "resources/FlappingPlant.fmu", "resources/EsController.fmu",
+                     "resources/TransportDelay.fmu", "resources/GaussianNoise.fmu"}
+    assert 'stopTime="2.0"' in ssd and 'baseStepSize="0.002"' in ssd
+    bound = ssp_parameters(archive)
+    plant, controller = resolve(scenario)
+    expected = {"plant": plant, "controller": controller, "delay": {"delay": 0.047},
+                "noise": {"variance": 1e-6, "seed": 4}}
+    assert set(bound) == set(expected)
+    for component, parameters in expected.items():
+        for name, value in parameters.items():
+            kind, text = bound[component][name]
+            parsed = {"Real": float, "Integer": int, "Boolean": lambda v: v == "true", "String": str}[kind](text)
+            assert parsed == value, (component, name)
+
+
+def test_exported_system_means_what_the_master_simulates(all_fmus):
+    """The blocks as FMU components give the same numbers as the master's own blocks."""
+    scenario = Scenario(t_end=1.0, delay=0.047, noise_var=1e-6, seed=4)
+    with_blocks = simulate(build_system(scenario), all_fmus, scenario.step, scenario.t_end)
+    with_fmus = simulate(fmu_system(scenario), all_fmus, scenario.step, scenario.t_end)
+    for column in ("z", "sensed", "tau_hat"):
+        # equal up to rounding: the block FMU's clock is current time + step, one rounding from k*h
+        a, b = with_blocks.column(column), with_fmus.column(column)
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a)), column
+
+
+def jacobi_from_zero(system, fmus, step, n_steps):
+    """fmpy.ssp's algorithm on our slaves: connections start at 0; each step sets every input
+    from the outputs after the previous step, then steps every FMU.  Returns plant.z after each step."""
+    slaves = {c.name: FmuSlave(fmus[c.model], c.name) for c in system.components}
+    try:
+        for component in system.components:
+            slaves[component.name].instantiate(component.parameters, 0.0, n_steps * step)
+        values = {c.source: 0.0 for c in system.connections}
+        z = []
+        for k in range(n_steps):
+            for connection in system.connections:
+                target, variable = connection.target.split(".")
+                slaves[target].set_value(variable, values[connection.source])
+            for slave in slaves.values():
+                slave.stepper()(k * step, step)
+            for source in values:
+                component, variable = source.split(".")
+                values[source] = slaves[component].get_value(variable)
+            z.append(slaves["plant"].get_value("z"))
+        return np.array(z)
+    finally:
+        for slave in slaves.values():
+            slave.close()
+
+
+def simulate_archive(archive, scenario):
+    """fmpy.ssp.simulation.simulate_ssp with the archive's own parameter values.
+
+    simulate_ssp applies only a parameter set it is given; it sets String
+    parameters not at all and Booleans from text wrongly ("false" != 0.0), so
+    those are checked to equal the FMUs' start values and left out.
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    parameter_set = ParameterSet(name="exported")
+    with zipfile.ZipFile(archive) as content:
+        starts = {}
+        for name in content.namelist():
+            if name.endswith(".fmu"):
+                content.extract(name, archive.parent)
+                model = read_model_description(str(archive.parent / name))
+                starts[Path(name).stem] = {v.name: v.start for v in model.modelVariables}
+    for component, parameters in ssp_parameters(archive).items():
+        model = {"plant": "FlappingPlant", "controller": "EsController", "delay": "TransportDelay"}[component]
+        for name, (kind, value) in parameters.items():
+            if kind in ("Real", "Integer"):
+                parameter = Parameter(name=f"{component}.{name}")
+                parameter.type, parameter.value = kind, value
+                parameter_set.parameters.append(parameter)
+            else:
+                assert value == str(starts[model][name]).lower(), (component, name)
+    return simulate_ssp(str(archive), stop_time=scenario.t_end, step_size=scenario.step,
+                        parameter_set=parameter_set)
+
+
+def test_fmpy_simulate_ssp_runs_the_exported_archive(all_fmus, fmu_dir, tmp_path):
+    errors = []
+    for step in (2e-3, 1e-3):
+        scenario = Scenario(t_end=1.0, step=step, delay=0.047)
+        archive = export_ssp(scenario, tmp_path / f"{step:g}" / "delay.ssp", all_fmus)
+        n = round(scenario.t_end / step)
+        result = simulate_archive(archive, scenario)[:n]  # fmpy may add a step by rounding time
+        # exactly fmpy's algorithm on these FMUs: the archive's components, parameters, connections
+        expected = jacobi_from_zero(fmu_system(scenario), all_fmus, step, n)
+        assert np.max(np.abs(result["plant.z"] - expected)) <= 1e-12
+        ours, _ = run(scenario, fmu_dir)
+        z = ours.column("z")[1:]
+        errors.append(np.max(np.abs(result["plant.z"] - z)) / np.max(np.abs(z)))
+    # fmpy's zero start costs 6.7 % at 2 ms here, and shrinks with the step (4.1 % at 1 ms)
+    assert errors[0] < 0.1 and errors[1] < 0.75 * errors[0], errors

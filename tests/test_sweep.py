@@ -1,0 +1,392 @@
+"""hoverfmu sweep: grid expansion and validation, the store, resume, failures, and SIGKILL mid-sweep."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import cloudpickle
+import psutil
+import pytest
+
+from cosim import Scenario, run
+from cosim.cli import main
+from cosim.dask_runner import ClusterError, content_hash, open_client, read_fmus, ship_fmus, worker_fmu_dir
+from cosim.results import read_trace
+from cosim.sweep import ResultStore, SweepError, execute_sweep, load_sweep, run_id, run_task
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the instrumented tasks below run on workers
+
+SWEEP = """
+[base]
+t_end = 0.2
+[grid]
+species = ["hawkmoth", "hoverfly"]
+w0 = [0.2, -0.2]
+"""
+DIVERGING = {"plant.kd1": 0, "plant.kd2": 0, "K": 1e9}  # tests/test_cli.py: non-finite before 1 s
+
+
+@pytest.fixture(scope="module")
+def client():
+    with open_client(workers=2) as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def fmu_hash(client, fmu_dir):
+    return ship_fmus(client, read_fmus(fmu_dir))
+
+
+def write(path, text):
+    path.write_text(text)
+    return path
+
+
+def rows(out):
+    with open(out / "results.csv", newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+# --- instrumented tasks (pickled by value onto the workers) -------------------------------
+
+def counting_task(count_dir, fail_ids=(), die_once_ids=()):
+    """run_task that leaves one file per execution in ``count_dir``; it raises for ``fail_ids`` and
+    kills its own worker process on the first attempt of ``die_once_ids``."""
+
+    def task(options, fmu_hash, keep_trace):
+        identity = run_id(Scenario(**options))
+        attempt = len(list(Path(count_dir).glob(f"{identity}-*"))) + 1
+        (Path(count_dir) / f"{identity}-{uuid.uuid4().hex}").touch()
+        if identity in fail_ids:
+            raise RuntimeError("injected failure")
+        if identity in die_once_ids and attempt == 1:
+            os._exit(1)
+        return run_task(options, fmu_hash, keep_trace)
+    return task
+
+
+def executions(count_dir):
+    counts = {}
+    for path in Path(count_dir).iterdir():
+        identity = path.name.split("-")[0]
+        counts[identity] = counts.get(identity, 0) + 1
+    return counts
+
+
+# --- the sweep file ----------------------------------------------------------------------------
+
+def test_grid_is_the_cartesian_product_over_the_base(tmp_path):
+    sweep = load_sweep(write(tmp_path / "s.toml", SWEEP + '[grid.params]\n"controller.K" = [5000, 10000]\n'))
+    assert sweep.grid_points == 8 and len(sweep.runs) == 8
+    scenarios = [s for _, s in sweep.runs]
+    assert [(s.species, s.w0, s.params["controller.K"]) for s in scenarios[:3]] == [
+        ("hawkmoth", 0.2, 5000), ("hawkmoth", 0.2, 10000), ("hawkmoth", -0.2, 5000)]  # last key fastest
+    assert all(s.t_end == 0.2 for s in scenarios)
+    assert sweep.axes() == ["species", "w0", "params.controller.K"]
+
+
+def test_duplicate_grid_points_collapse_and_ids_are_stable(tmp_path):
+    sweep = load_sweep(write(tmp_path / "s.toml", "[base]\nt_end = 1\n[grid]\nw0 = [0, 0.0, 0.3]\nseed = [1, 1]\n"))
+    assert sweep.grid_points == 6 and len(sweep.runs) == 2
+    assert run_id(Scenario(w0=0, t_end=1)) == run_id(Scenario(w0=0.0, t_end=1.0))
+    assert run_id(Scenario(params={"K": 5000})) == run_id(Scenario(params={"K": 5000.0}))
+    assert run_id(Scenario(seed=1)) != run_id(Scenario(seed=2))
+    # pinned: a change of the identity (also a new Scenario field) makes every existing store rerun from
+    # scratch; update the value when that is intended
+    assert run_id(Scenario()) == "a1f211ed3351a573"
+
+
+BAD_SWEEPS = {
+    "malformed TOML": "[grid\nw0 = [1]",
+    "no grid": "[base]\nw0 = 0.3\n",
+    "empty grid": "[grid]\n",
+    "grid value not a list": "[grid]\nw0 = 0.3\n",
+    "empty list": "[grid]\nw0 = []\n",
+    "unknown option in base": "[base]\ncolour = 1\n[grid]\nw0 = [0.2]\n",
+    "unknown option in grid": "[grid]\nspeed = [1]\n",
+    "unknown table": "[grid]\nw0 = [0.2]\n[extra]\nx = 1\n",
+    "base not a table": "base = 3\n[grid]\nw0 = [0.2]\n",
+    "invalid value in one point": "[grid]\nspecies = ['hawkmoth', 'mosquito']\n",
+    "invalid number in one point": "[grid]\nt_end = [1.0, -1.0]\n",
+    "unknown parameter": "[grid.params]\nnonsense = [1, 2]\n",
+    "invalid parameter value": "[base]\ncontroller = 'pid'\n[grid.params]\n'controller.I_F' = [1e-7, 0]\n",
+    "params not lists": "[grid.params]\nK = 5000\n",
+}
+
+
+@pytest.mark.parametrize("content", BAD_SWEEPS.values(), ids=BAD_SWEEPS.keys())
+def test_bad_sweep_file_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, content):
+    out = tmp_path / "out"
+    assert main(["sweep", str(write(tmp_path / "s.toml", content)), "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("hoverfmu: error: ") and error.count("\n") == 1, error
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("arguments", [["missing.toml"], ["{sweep}", "--workers", "0"],
+                                       ["{sweep}", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]])
+def test_bad_sweep_arguments(tmp_path, capsys, arguments):
+    sweep = write(tmp_path / "s.toml", SWEEP)
+    out = tmp_path / "out"
+    assert main(["sweep", *(a.format(sweep=sweep) for a in arguments), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch, fmu_dir):
+    monkeypatch.setattr("cosim.dask_runner.CONNECT_TIMEOUT_S", 1)
+    out = tmp_path / "out"
+    code = main(["sweep", str(write(tmp_path / "s.toml", SWEEP)), "--scheduler", "tcp://127.0.0.1:9",
+                 "--fmu-dir", str(fmu_dir), "--out", str(out)])
+    assert code == 2 and "cannot connect to the Dask scheduler" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_out_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys, fmu_dir):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["sweep", str(write(tmp_path / "s.toml", SWEEP)), "--fmu-dir", str(fmu_dir),
+                 "--out", str(out)]) == 2
+    assert "holds no sweep" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+# --- the store -----------------------------------------------------------------------------------
+
+def test_store_refuses_other_fmus_and_a_second_writer(tmp_path):
+    store = ResultStore(tmp_path / "out")
+    store.open("a" * 16, {})
+    with pytest.raises(SweepError, match="another sweep"):
+        ResultStore(tmp_path / "out").open("a" * 16, {})
+    store.close()
+    with pytest.raises(SweepError, match="other FMUs"):
+        ResultStore(tmp_path / "out").check("b" * 16)
+    ResultStore(tmp_path / "out").open("a" * 16, {})  # the lock was released
+
+
+def test_small_sweep_on_two_workers(tmp_path, client, fmu_hash, fmu_dir):
+    sweep = load_sweep(write(tmp_path / "s.toml", SWEEP))
+    out = tmp_path / "out"
+    report = execute_sweep(sweep, out, client, fmu_hash, keep_traces=True)
+    assert (report.total, report.skipped, report.ran, report.counts) == (4, 0, 4, {"ok": 4})
+    table = rows(out)
+    assert [r["id"] for r in table] == [i for i, _ in sweep.runs]
+    assert [(r["species"], float(r["w0"])) for r in table] == [
+        ("hawkmoth", 0.2), ("hawkmoth", -0.2), ("hoverfly", 0.2), ("hoverfly", -0.2)]
+    # same code, inputs and FMUs in another process: the numbers must be the same to round-off
+    _, direct = run(sweep.runs[3][1], fmu_dir)
+    assert float(table[3]["final_z"]) == pytest.approx(direct["final_z"], rel=1e-12)
+    assert int(table[3]["steps"]) == 100 and float(table[3]["task_time_s"]) > 0
+    columns, data = read_trace(out / table[3]["trace"])
+    assert columns[:2] == ["time", "z"] and data.shape[0] == 101
+    record = json.loads((out / "runs" / f"{table[3]['id']}.json").read_text())
+    assert record["scenario"]["species"] == "hoverfly" and record["fmu_hash"] == fmu_hash
+    assert not list(out.rglob("*.part"))
+
+
+def test_fmus_reach_the_workers_byte_for_byte(client, fmu_hash, fmu_dir):
+    def worker_hash(h):
+        return content_hash({p.name: p.read_bytes() for p in worker_fmu_dir(h).iterdir()})
+    hashes = {client.submit(worker_hash, fmu_hash, pure=False, workers=[w]).result()
+              for w in client.scheduler_info()["workers"]}
+    assert hashes == {content_hash(read_fmus(fmu_dir))} == {fmu_hash}
+
+
+def test_resume_runs_only_what_is_missing(tmp_path, client, fmu_hash):
+    out, count_dir = tmp_path / "out", tmp_path / "count"
+    count_dir.mkdir()
+    first = load_sweep(write(tmp_path / "a.toml", "[base]\nt_end = 0.2\n[grid]\nw0 = [0.1, 0.2, 0.3]\n"))
+    execute_sweep(first, out, client, fmu_hash, task=counting_task(count_dir))
+    before = {p.name: p.read_bytes() for p in (out / "runs").iterdir()}
+    assert sum(executions(count_dir).values()) == 3
+
+    bigger = load_sweep(write(tmp_path / "b.toml", "[base]\nt_end = 0.2\n[grid]\nw0 = [0.1, 0.2, 0.3, 0.4, 0.5]\n"))
+    report = execute_sweep(bigger, out, client, fmu_hash, task=counting_task(count_dir))
+    assert (report.skipped, report.ran) == (3, 2)
+    assert sorted(executions(count_dir).values()) == [1] * 5  # each run executed exactly once
+    assert all((out / "runs" / name).read_bytes() == data for name, data in before.items())  # untouched
+
+    report = execute_sweep(bigger, out, client, fmu_hash, task=counting_task(count_dir))
+    assert (report.skipped, report.ran) == (5, 0) and sum(executions(count_dir).values()) == 5
+    assert len(rows(out)) == 5
+
+
+def test_torn_leftovers_are_cleaned_and_an_unreadable_run_is_redone(tmp_path, client, fmu_hash):
+    out, count_dir = tmp_path / "out", tmp_path / "count"
+    count_dir.mkdir()
+    sweep = load_sweep(write(tmp_path / "s.toml", "[base]\nt_end = 0.2\n[grid]\nw0 = [0.1, 0.2]\n"))
+    execute_sweep(sweep, out, client, fmu_hash)
+    broken = sweep.runs[1][0]
+    (out / "runs" / f"{broken}.json").write_text('{"id": "' + broken + '", "sta')  # as if torn
+    (out / "runs" / f".{broken}.json.x1.part").write_text("{")
+    (out / ".results.csv.x2.part").write_text("id,sta")
+    report = execute_sweep(sweep, out, client, fmu_hash, task=counting_task(count_dir))
+    assert report.ran == 1 and list(executions(count_dir)) == [broken]
+    assert not list(out.rglob("*.part")) and len(rows(out)) == 2
+
+
+def test_failed_runs_are_recorded_and_the_sweep_goes_on(tmp_path, client, fmu_hash):
+    out, count_dir = tmp_path / "out", tmp_path / "count"
+    count_dir.mkdir()
+    sweep = load_sweep(write(tmp_path / "s.toml", "[base]\nt_end = 1.0\n[grid]\nw0 = [0.1, 0.2, 0.3]\n"
+                             "[grid.params]\nK = [10000, 1e9]\n"))  # K = 1e9: non-finite within 0.04 s
+    raising = sweep.runs[0][0]
+    report = execute_sweep(sweep, out, client, fmu_hash, task=counting_task(count_dir, fail_ids={raising}))
+    assert report.counts == {"ok": 2, "diverged": 3, "failed": 1} and report.failed == 4
+    by_id = {r["id"]: r for r in rows(out)}
+    assert len(by_id) == 6
+    assert by_id[raising]["status"] == "failed" and by_id[raising]["message"] == "RuntimeError: injected failure"
+    for identity, scenario in sweep.runs:
+        if scenario.params["K"] == 1e9:
+            assert by_id[identity]["status"] == "diverged" and "non-finite at t = " in by_id[identity]["message"]
+            assert by_id[identity]["final_z"] == "" or by_id[identity]["overshoot_pct"] == ""
+        elif identity != raising:
+            assert by_id[identity]["status"] == "ok" and float(by_id[identity]["final_z"]) > 0
+    rerun = execute_sweep(sweep, out, client, fmu_hash)
+    assert rerun.ran == 0  # a failed run is finished: its failure is a result
+
+
+def test_a_task_whose_worker_dies_is_retried(tmp_path, client, fmu_hash):
+    out, count_dir = tmp_path / "out", tmp_path / "count"
+    count_dir.mkdir()
+    sweep = load_sweep(write(tmp_path / "s.toml", "[base]\nt_end = 0.2\n[grid]\nw0 = [0.1, 0.2, 0.3]\n"))
+    victim = sweep.runs[1][0]
+    report = execute_sweep(sweep, out, client, fmu_hash, task=counting_task(count_dir, die_once_ids={victim}))
+    assert report.counts == {"ok": 3}
+    assert executions(count_dir)[victim] == 2
+    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
+
+
+def test_cli_sweep_prints_a_summary_and_exits_1_on_a_diverged_run(tmp_path, capsys, fmu_dir):
+    sweep = write(tmp_path / "s.toml", "[base]\nt_end = 1.0\n[base.params]\n'plant.kd1' = 0\n'plant.kd2' = 0\n"
+                  "[grid.params]\nK = [10000, 1e9]\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--workers", "2", "--fmu-dir", str(fmu_dir), "--out", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "params.K" in text and "diverged" in text and "2 runs (2 grid points)" in text
+    assert {r["status"] for r in rows(out)} <= {"ok", "diverged"} and len(rows(out)) == 2
+
+
+# --- killed mid-sweep --------------------------------------------------------------------------------
+
+def _start_sweep(sweep, out, fmu_dir):
+    return subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "--workers", "2",
+                             "--fmu-dir", str(fmu_dir), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _finished(out):
+    return len(list((out / "runs").glob("*.json"))) if (out / "runs").is_dir() else 0
+
+
+def _wait_for_runs(process, out, n, timeout=120):
+    deadline = time.monotonic() + timeout
+    while _finished(out) < n:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "the sweep did not start"
+        time.sleep(0.005)
+
+
+def _assert_store_is_whole(out, total):
+    for path in (out / "runs").glob("*.json"):
+        record = json.loads(path.read_text())  # every run file parses: none is torn
+        assert record["id"] == path.stem and record["status"] == "ok"
+    if (out / "results.csv").exists():
+        table = rows(out)
+        assert all(None not in r.values() and len(r) == len(table[0]) for r in table)
+        assert len(table) <= total
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
+def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir, how):
+    total = 16
+    sweep = write(tmp_path / "s.toml", "[base]\nt_end = 4.0\n[grid]\nw0 = [0.1, 0.2, 0.3, -0.1]\n"
+                  "species = ['hawkmoth', 'hoverfly', 'cranefly', 'bumblebee']\n")
+    out = tmp_path / "out"
+    process = _start_sweep(sweep, out, fmu_dir)
+    _wait_for_runs(process, out, 2)
+    children = psutil.Process(process.pid).children(recursive=True)
+    process.send_signal(how)
+    code = process.wait(timeout=60)
+    assert code == (-signal.SIGKILL if how == signal.SIGKILL else 130)
+    _, alive = psutil.wait_procs(children, timeout=30)  # worker processes go with their parent
+    for orphan in alive:
+        orphan.kill()
+    assert not alive, "worker processes outlived the killed sweep"
+    done = _finished(out)
+    assert 2 <= done < total, "the kill came too late to test anything"
+    _assert_store_is_whole(out, total)
+
+    rerun = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "--workers", "2",
+                            "--fmu-dir", str(fmu_dir), "--out", str(out)], capture_output=True, text=True,
+                           timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{done} were already done, {total - done} ran now" in rerun.stdout
+    table = rows(out)
+    assert len(table) == total and len({r["id"] for r in table}) == total
+    assert {r["status"] for r in table} == {"ok"} and not list(out.rglob("*.part"))
+
+
+def _scheduler_address(address_file, process, timeout=60):
+    """The address in a scheduler file, once the file is there and whole."""
+    deadline = time.monotonic() + timeout
+    while True:
+        assert time.monotonic() < deadline and process.poll() is None, "the scheduler did not start"
+        try:
+            return json.loads(address_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.05)
+
+
+def test_sweep_on_an_existing_cluster_whose_worker_has_no_fmus(tmp_path, fmu_dir, capsys):
+    """--scheduler: a separate scheduler and worker process (as on another machine); the worker's
+    FMU build cache is empty and its scratch folder private, so the FMUs can only come through the plugin."""
+    address_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "HOVERFMU_CACHE": str(tmp_path / "worker-cache")}
+    started = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--scheduler-file", str(address_file),
+                                 "--port", "0", "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, env=env)]
+    try:
+        address = _scheduler_address(address_file, started[0])
+        started.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nthreads", "1",
+                                         "--nworkers", "1", "--local-directory", str(tmp_path / "worker"),
+                                         "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                        env=env))
+        out = tmp_path / "out"
+        sweep = write(tmp_path / "s.toml", SWEEP)
+        assert main(["sweep", str(sweep), "--scheduler", address, "--fmu-dir", str(fmu_dir), "--out", str(out)]) == 0
+        assert {r["status"] for r in rows(out)} == {"ok"} and len(rows(out)) == 4
+        assert list((tmp_path / "worker").rglob("FlappingPlant.fmu"))  # the plugin wrote them there
+        assert not (tmp_path / "worker-cache").exists()  # nothing was built on the worker side
+    finally:
+        for process in reversed(started):
+            process.terminate()
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+
+
+def test_fmu_plugin_writes_the_files_once_and_refuses_another_runtime(tmp_path):
+    from types import SimpleNamespace
+
+    from cosim.dask_runner import FmuPlugin
+
+    files = {"A.fmu": b"one", "B.fmu": b"two"}
+    plugin = FmuPlugin(files)
+    worker = SimpleNamespace(address="tcp://w:1", local_directory=str(tmp_path))
+    plugin.setup(worker)
+    plugin.setup(worker)  # a second set-up (a re-registration) finds them there
+    folder = tmp_path / f"hoverfmu-fmus-{content_hash(files)}"
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == files
+    assert [p.name for p in tmp_path.iterdir()] == [folder.name]  # no staging folder left
+    plugin.needs = ("3.99", "linux", "x86_64")
+    with pytest.raises(RuntimeError, match="the FMUs need Python 3.99"):
+        plugin.setup(SimpleNamespace(address="tcp://w:2", local_directory=str(tmp_path / "other")))

@@ -1,0 +1,79 @@
+"""The stored reference traces (traces/) are what the current reference solver produces.
+
+Solving all 16 at full length takes about a minute on 2 cores (the fast
+flappers need ~10 s each), so the test splits the check:
+
+* every trace: its metadata (scenario, resolved FMU parameters, solver and
+  tolerances, grid, columns) is what the catalog gives now, and its first
+  0.5 s is what the solver gives now (about 3 s for all);
+* two traces in full (hawkmoth ES and the open loop, ~3 s).
+
+The tolerance of the numeric checks is 1e-8 of each column's largest
+magnitude: the files keep 10 significant digits (5e-11), and solving a
+prefix instead of the whole horizon changes the adaptive steps near its end,
+which moves the answer by at most 3e-9 (measured: hoverfly w).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim.results import read_trace
+from cosim.traces import CATALOG, GRID, StoredTrace, compute, metadata, paths, stored_names
+
+FULL = ("hawkmoth_es_z2_w0_0.2", "hawkmoth_open_loop_trim")
+PREFIX_S = 0.5
+RELATIVE = 1e-8
+
+
+def assert_same(stored, fresh, name):
+    scale = np.max(np.abs(stored), axis=0)
+    assert stored.shape == fresh.shape, name
+    assert np.all(np.abs(stored - fresh) <= RELATIVE * scale + 1e-15), \
+        f"{name} is stale: run hoverfmu regenerate-traces"
+
+
+def test_every_catalog_trace_is_stored_and_nothing_else():
+    assert stored_names() == sorted(CATALOG)
+
+
+@pytest.mark.parametrize("name", CATALOG)
+def test_metadata_is_what_the_catalog_gives_now(name):
+    stored = json.loads(paths(name)["meta"].read_text())
+    scenario, description = CATALOG[name]
+    expected = json.loads(json.dumps(metadata(name, scenario, description)))  # tuples as JSON lists
+    for key in ("scenario", "parameters", "solver", "grid_s", "columns", "description"):
+        assert stored[key] == expected[key], f"{name}: {key} changed; run hoverfmu regenerate-traces"
+    for key in ("hoverfmu", "python", "numpy", "scipy"):
+        assert stored["versions"][key], key
+
+
+@pytest.mark.parametrize("name", CATALOG)
+def test_stored_prefix_is_what_the_solver_produces(name):
+    trace = StoredTrace(name)
+    columns, fresh = compute(trace.scenario, t_end=PREFIX_S)
+    assert columns == trace.columns
+    assert_same(trace.data[:len(fresh)], fresh, name)
+
+
+@pytest.mark.parametrize("name", FULL)
+def test_stored_trace_is_what_the_solver_produces_in_full(name):
+    trace = StoredTrace(name)
+    _, fresh = compute(trace.scenario)
+    assert_same(trace.data, fresh, name)
+
+
+@pytest.mark.parametrize("name", CATALOG)
+def test_cross_check_layout(name):
+    files = paths(name)
+    scenario = CATALOG[name][0]
+    columns, data = read_trace(files["ref"])
+    assert columns == ["time", "z", "w"]
+    assert np.allclose(np.diff(data[:, 0]), GRID, rtol=0, atol=1e-9) and data[-1, 0] == pytest.approx(scenario.t_end)
+    options = dict(line.split(",") for line in files["opt"].read_text().splitlines())
+    assert set(options) == {"StartTime", "StopTime", "StepSize", "RelTol"}
+    assert float(options["StopTime"]) == scenario.t_end and float(options["StepSize"]) == scenario.step
+    assert float(options["RelTol"]) <= 1e-9  # far below every verification tolerance
+    assert files["input"].is_file() == (scenario.controller == "open-loop")
+    assert files["ref"].stat().st_size < 1_000_000  # small files

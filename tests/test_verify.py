@@ -1,0 +1,133 @@
+"""hoverfmu verify, regenerate-traces and export-ssp on the command line.
+
+Full-length verification of every stored scenario is ``hoverfmu verify
+--all`` (about 10 s, not run here); these tests use one stored 10 s trace and
+short traces written into a temporary folder.
+"""
+
+import json
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim import Scenario
+from cosim.cli import main
+from cosim.results import read_trace, write_trace
+from cosim.traces import TRACES_DIR, paths, write
+
+SHORT = "hawkmoth_es_1s"
+
+
+@pytest.fixture(scope="module")
+def short_traces(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("traces")
+    write(SHORT, Scenario(t_end=1.0), "hawkmoth ES, 1 s", folder)
+    # de/dt by differencing z (no rate sensor): this loop diverges at a 2 ms step (t = 0.55 s)
+    write("ga_pid_1s", Scenario(controller="pid", pid_gains="ga", t_end=1.0,
+                                params={"controller.rate_input": False}), "GA PID, 1 s", folder)
+    return folder
+
+
+def one_line_error(capsys):
+    error = capsys.readouterr().err
+    assert error.startswith("hoverfmu: error: ") and error.count("\n") == 1, error
+    return error
+
+
+def test_verify_a_stored_scenario_passes(fmu_dir, capsys):
+    assert main(["verify", "--scenario", "hawkmoth_es_z2_w0_0.2", "--fmu-dir", str(fmu_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "tolerances: z max 0.001" in out and "1 of 1 scenarios pass" in out
+    row = next(line for line in out.splitlines() if line.startswith("hawkmoth_es_z2_w0_0.2"))
+    assert row.endswith("pass") and "!" not in row
+
+
+def test_verify_fails_a_trace_that_disagrees(short_traces, fmu_dir, tmp_path, capsys):
+    folder = tmp_path / "traces"
+    shutil.copytree(short_traces / SHORT, folder / SHORT)
+    ref = paths(SHORT, folder)["ref"]
+    columns, data = read_trace(ref)
+    data[:, 1] *= 1.002  # z off by 0.2 %: beyond the 0.1 % bound
+    write_trace(ref, columns, data)
+    assert main(["verify", "--scenario", SHORT, "--traces", str(folder), "--fmu-dir", str(fmu_dir)]) == 1
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith(SHORT))
+    assert row.endswith("FAIL") and "!" in row and "0 of 1 scenarios pass" in out
+
+
+def test_verify_reports_a_diverged_cosimulation_as_a_failure(short_traces, fmu_dir, capsys):
+    # the GA-gain PID without its rate input diverges at 2 ms: a failure, not a crash
+    assert main(["verify", "--scenario", "ga_pid_1s", "--step", "2e-3", "--traces", str(short_traces),
+                 "--fmu-dir", str(fmu_dir)]) == 1
+    assert "FAIL (co-simulation diverged" in capsys.readouterr().out
+
+
+def test_convergence_table_shows_errors_and_orders(short_traces, fmu_dir, capsys):
+    assert main(["verify", "--convergence", "--scenario", SHORT, "--traces", str(short_traces),
+                 "--fmu-dir", str(fmu_dir)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in lines[2:6]]
+    assert [float(r[0]) for r in rows] == [2e-3, 1e-3, 5e-4, 2.5e-4]
+    z_errors = [float(r[1]) for r in rows]
+    assert z_errors[1] < z_errors[0] / 3  # second order at the first halving (measured: 2.2)
+    assert float(rows[1][2]) > 1.5  # the observed order printed beside it
+
+
+@pytest.mark.parametrize("arguments", [
+    ["--scenario", "no_such_trace"], ["--step", "3e-4", "--scenario", "hawkmoth_es_z2_w0_0.2"],
+    ["--step", "-1e-3", "--all"], ["--all", "--scenario", "hawkmoth_es_z2_w0_0.2"], [],
+    ["--all", "--traces", "/nonexistent"], ["--scenario", "hawkmoth_es_z2_w0_0.2", "--fmu-dir", "/nonexistent"],
+], ids=lambda a: " ".join(a) or "nothing")
+def test_verify_bad_input_exits_2_with_one_line(capsys, arguments):
+    assert main(["verify", *arguments]) == 2
+    one_line_error(capsys)
+
+
+def test_regenerate_a_trace_reproduces_the_stored_files(tmp_path, capsys):
+    name = "hawkmoth_es_z2_w0_0.2"
+    assert main(["regenerate-traces", "--trace", name, "--out", str(tmp_path), "--workers", "1"]) == 0
+    for kind in ("ref", "opt"):
+        assert paths(name, tmp_path)[kind].read_bytes() == paths(name, TRACES_DIR)[kind].read_bytes(), kind
+    fresh, stored = (json.loads(paths(name, f)["meta"].read_text()) for f in (tmp_path, TRACES_DIR))
+    assert {k: v for k, v in fresh.items() if k != "versions"} == {k: v for k, v in stored.items() if k != "versions"}
+
+
+def test_regenerate_unknown_trace_exits_2(tmp_path, capsys):
+    assert main(["regenerate-traces", "--trace", "nope", "--out", str(tmp_path / "t")]) == 2
+    one_line_error(capsys)
+    assert not (tmp_path / "t").exists()
+
+
+def test_export_ssp_writes_an_archive_with_the_block_fmus(tmp_path, fmu_dir, capsys):
+    out = tmp_path / "hawkmoth.ssp"
+    assert main(["export-ssp", "--delay", "0.02", "--noise-var", "1e-6", "--t-end", "2", "--fmu-dir", str(fmu_dir),
+                 "--out", str(out)]) == 0
+    with zipfile.ZipFile(out) as archive:
+        assert {"resources/TransportDelay.fmu", "resources/GaussianNoise.fmu"} <= set(archive.namelist())
+        ssd = archive.read("SystemStructure.ssd").decode()
+    assert 'name="delay"' in ssd and 'name="noise"' in ssd and 'stopTime="2.0"' in ssd
+    assert "TransportDelay" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("arguments", [
+    ["--out", "x.zip"], ["--species", "mosquito", "--out", "x.ssp"], ["--objective", "lift", "--out", "x.ssp"],
+    ["--fmu-dir", "/nonexistent", "--out", "x.ssp"],
+], ids=lambda a: " ".join(a))
+def test_export_ssp_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, arguments, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["export-ssp", *arguments]) == 2
+    one_line_error(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_verify_table_numbers_are_the_checks(short_traces, fmu_dir):
+    """The table prints error/tolerance per metric as computed by cosim.verify."""
+    from cosim.verify import table, verify
+
+    results = verify([SHORT], 2e-3, short_traces, fmu_dir)
+    text = table(results, 2e-3)
+    checks = results[0][1]
+    assert all(f"{c.error:.2e}/{c.tolerance:.1e}" in text for c in checks)
+    assert np.isfinite([c.error for c in checks]).all()
