@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 OUT := out
 
-.PHONY: setup demo test bench verify verify-all clean
+.PHONY: bench-sweep reproduce-quick setup demo test bench verify verify-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,9 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cosim.py
 
+bench-sweep: $(STAMP)
+	$(BIN)/python benchmarks/bench_sweep.py
+
 verify: $(STAMP)
 	$(BIN)/hoverfmu verify --all
 
@@ -37,3 +40,7 @@ verify-all: $(STAMP)
 
 clean:
 	rm -rf $(OUT) .pytest_cache
+
+reproduce-quick: $(STAMP)
+	$(BIN)/hoverfmu reproduce --quick --out $(OUT)/report
+	mkdir -p docs/report-quick && cp $(OUT)/report/*.md $(OUT)/report/*.html $(OUT)/report/*.json $(OUT)/report/*.png docs/report-quick/

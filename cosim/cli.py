@@ -98,6 +98,9 @@ def _make_parser():
     reference = commands.add_parser("reference", help="solve a scenario with the monolithic reference solver")
     _scenario_options(reference)
     commands.add_parser("species", help="print the species table with sources")
+    reproduce = commands.add_parser("reproduce", help="regenerate the paper's tables and figures, ours beside theirs")
+    reproduce.add_argument("--quick", action="store_true", help="small optimiser budget (<= 10 min on 2 cores)")
+    _cluster_options(reproduce)
     sweep = commands.add_parser("sweep", help="run a grid of scenarios on Dask, resumable")
     sweep.add_argument("sweep_file", metavar="SWEEP.toml", help="[base] scenario options and [grid] lists")
     sweep.add_argument("--keep-traces", action="store_true", help="also keep each run's trace.csv")
@@ -354,7 +357,28 @@ def _export_ssp(args):
     return 0
 
 
-COMMANDS = {"build": _build, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid,
+def _reproduce(args):
+    from cosim import reproduce
+    from cosim.dask_runner import ClusterError, open_client, ship_fmus
+
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    files = _cluster_inputs(args)
+    budget = reproduce.QUICK_BUDGET if args.quick else reproduce.FULL_BUDGET
+    try:
+        with open_client(args.workers, args.scheduler) as client:
+            fmu_hash = ship_fmus(client, files)
+            results = reproduce.reproduce(args.out, args.quick,
+                                          reproduce.dask_runner(client, fmu_hash, args.out / "runs"),
+                                          reproduce.dask_tuner(client, fmu_hash, budget),
+                                          reproduce.budget_text(budget))
+    except ClusterError as error:
+        raise UsageError(str(error)) from None
+    print(f"report: {args.out / 'report.md'} and report.html, results.json ({results['elapsed_s'] / 60:.1f} min)")
+    return 0
+
+
+COMMANDS = {"build": _build, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
             "run": lambda args: _run(args, "co-simulation"),
             "reference": lambda args: _run(args, "reference"),
             "regenerate-traces": _regenerate_traces, "verify": _verify, "export-ssp": _export_ssp}

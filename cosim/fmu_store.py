@@ -27,7 +27,8 @@ def source_hash():
     """
     digest = hashlib.sha256(pythonfmu.__version__.encode())
     digest.update(f"{sys.version}|{sys.base_prefix}".encode())
-    for path in sorted([*FMUS_DIR.rglob("*.py"), *FMUS_DIR.rglob("*.c")]):
+    packed = ("*.py", "*.c", "*.md", "*.csv")  # everything the build puts into an FMU
+    for path in sorted(p for pattern in packed for p in FMUS_DIR.rglob(pattern)):
         digest.update(str(path.relative_to(FMUS_DIR)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

@@ -126,17 +126,24 @@ def _check_choice(name, value, choices):
         raise ScenarioError(f"unknown {name} {value!r}; choose one of {', '.join(choices)}")
 
 
-def load_scenario(path, **overrides):
-    """Read a TOML scenario file; ``overrides`` (CLI flags) win over its values."""
+def read_toml(path, what, error_class):
+    """The table of a TOML file; any problem is ``error_class`` with a one-line message."""
     try:
         with open(path, "rb") as handle:
-            table = tomllib.load(handle)
+            return tomllib.load(handle)
     except FileNotFoundError:
-        raise ScenarioError(f"scenario file not found: {path}") from None
+        raise error_class(f"{what} file not found: {path}") from None
+    except IsADirectoryError:
+        raise error_class(f"{what} file is a folder: {path}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise ScenarioError(f"malformed scenario file {path}: {error}") from None
+        raise error_class(f"malformed {what} file {path}: {error}") from None
     except OSError as error:
-        raise ScenarioError(f"cannot read scenario file {path}: {error.strerror}") from None
+        raise error_class(f"cannot read {what} file {path}: {error.strerror}") from None
+
+
+def load_scenario(path, **overrides):
+    """Read a TOML scenario file; ``overrides`` (CLI flags) win over its values."""
+    table = read_toml(path, "scenario", ScenarioError)
     known = {f.name for f in fields(Scenario)}
     unknown = sorted(set(table) - known)
     if unknown:

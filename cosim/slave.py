@@ -6,7 +6,6 @@ that exchanges the same variables every step prepares them once here
 FMU's C functions directly, checking each status itself.
 """
 
-import ctypes
 import shutil
 import tempfile
 

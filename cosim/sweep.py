@@ -39,14 +39,13 @@ import json
 import os
 import sys
 import time
-import tomllib
 import uuid
 from dataclasses import dataclass, fields
 from datetime import datetime, timezone
 from pathlib import Path
 
 from cosim.results import atomic_path, write_json, write_trace
-from cosim.scenario import Scenario, ScenarioError
+from cosim.scenario import Scenario, ScenarioError, read_toml
 
 OPTIONS = tuple(f.name for f in fields(Scenario))
 FLOAT_OPTIONS = ("w0", "t_end", "step", "delay", "noise_var")
@@ -105,17 +104,7 @@ def load_sweep(path):
 
 
 def _read_toml(path):
-    try:
-        with open(path, "rb") as handle:
-            return tomllib.load(handle)
-    except FileNotFoundError:
-        raise SweepError(f"sweep file not found: {path}") from None
-    except IsADirectoryError:
-        raise SweepError(f"sweep file is a folder: {path}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise SweepError(f"malformed sweep file {path}: {error}") from None
-    except OSError as error:
-        raise SweepError(f"cannot read sweep file {path}: {error.strerror}") from None
+    return read_toml(path, "sweep", SweepError)
 
 
 def _check_names(path, table, options):

@@ -40,3 +40,20 @@ def block_fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("block_fmus")
     build_all_isolated(out, tuple(BLOCKS))
     return out
+
+
+@pytest.fixture(scope="session")
+def client():
+    """A 2-worker Dask LocalCluster shared by the sweep and tuning tests."""
+    from cosim.dask_runner import open_client
+
+    with open_client(workers=2) as dask_client:
+        yield dask_client
+
+
+@pytest.fixture(scope="session")
+def fmu_hash(client, fmu_dir):
+    """The session's FMUs, shipped to the shared cluster."""
+    from cosim.dask_runner import read_fmus, ship_fmus
+
+    return ship_fmus(client, read_fmus(fmu_dir))

@@ -16,7 +16,7 @@ import pytest
 
 from cosim import Scenario, run
 from cosim.cli import main
-from cosim.dask_runner import ClusterError, content_hash, open_client, read_fmus, ship_fmus, worker_fmu_dir
+from cosim.dask_runner import content_hash, read_fmus, worker_fmu_dir
 from cosim.results import read_trace
 from cosim.sweep import ResultStore, SweepError, execute_sweep, load_sweep, run_id, run_task
 
@@ -32,15 +32,6 @@ w0 = [0.2, -0.2]
 DIVERGING = {"plant.kd1": 0, "plant.kd2": 0, "K": 1e9}  # tests/test_cli.py: non-finite before 1 s
 
 
-@pytest.fixture(scope="module")
-def client():
-    with open_client(workers=2) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def fmu_hash(client, fmu_dir):
-    return ship_fmus(client, read_fmus(fmu_dir))
 
 
 def write(path, text):

@@ -7,21 +7,11 @@ import pytest
 
 from cosim import paper, run
 from cosim.cli import main
-from cosim.dask_runner import open_client, read_fmus, ship_fmus
 from cosim.tuning import PidCost, failure_cost, pid_scenario, tune_pid
 
 TINY = dict(species="hawkmoth", w0=0.2, t_end=1.0, step=2e-3, popsize=4, maxiter=2, check_t_end=1.0)
 
 
-@pytest.fixture(scope="module")
-def client():
-    with open_client(workers=2) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def fmu_hash(client, fmu_dir):
-    return ship_fmus(client, read_fmus(fmu_dir))
 
 
 @pytest.fixture(scope="module")
