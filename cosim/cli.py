@@ -189,7 +189,9 @@ def _run(args, solver):
         raise UsageError(str(error)) from None
     summary["scenario"] = scenario.to_dict()
     summary["solver"] = solver
-    write_run(args.out, result, summary, _title(scenario, solver))
+    from cosim.scenario import resolve
+
+    write_run(args.out, result, summary, _title(scenario, solver), resolve(scenario)[0]["f"])
     print(f"{solver}: {summary['status']}, final z = {summary['final_z']:.6g} m, "
           f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s -> {args.out}")
     if summary["status"] != "ok":

@@ -37,6 +37,19 @@ def flap_amplitude(t, phi, frequency, cycles=20):
     return float(np.mean(halves))
 
 
+def cycle_mean(t, values, frequency):
+    """Moving average over one flapping period, to show a balance under the flapping ripple.
+
+    ``t`` must be evenly spaced; near the ends the window shrinks to the samples there are.
+    """
+    dt = t[1] - t[0]
+    width = max(1, int(round(1.0 / (frequency * dt))))
+    if width >= len(values):  # shorter than a cycle: its mean is all there is
+        return np.full(len(values), np.mean(values))
+    kernel = np.ones(width)
+    return np.convolve(values, kernel, mode="same") / np.convolve(np.ones(len(values)), kernel, mode="same")
+
+
 def summarize(result, frequency):
     """The summary dict of a :class:`~cosim.execution.RunResult`."""
     t, z = result.column("time"), result.column("z")

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim import paper
+from cosim.metrics import cycle_mean
 from cosim.results import atomic_path, write_json
 from cosim.scenario import DEFAULT_STEP, Scenario
 from fmus.common.species import SPECIES, species_parameters, table_ii
@@ -110,14 +111,6 @@ def _plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
-
-
-def cycle_mean(t, values, frequency):
-    """Moving average over one flapping period (shows the hover balance under the flapping ripple)."""
-    dt = t[1] - t[0]
-    width = max(1, int(round(1.0 / (frequency * dt))))
-    kernel = np.ones(width) / width
-    return np.convolve(values, kernel, mode="same")
 
 
 def _thin(t, *columns, points=4000):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.metrics import cycle_mean
+
 
 @contextmanager
 def atomic_path(path):
@@ -49,8 +51,12 @@ def write_json(path, payload):
         tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n")
 
 
-def write_plot(path, result, title):
-    """z, w, phi_dot and the controller's mean input against time."""
+def write_plot(path, result, title, frequency=None):
+    """z, w, lift-to-weight and the controller's mean input against time.
+
+    With the flapping ``frequency`` (Hz), L/(mg) is also drawn as its mean over
+    a flapping cycle, which shows the hover balance under the ripple.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -62,7 +68,13 @@ def write_plot(path, result, title):
     panels.append(("tau_hat", "tau_hat [rad/s^2]") if "tau_hat" in result.columns else ("U", "U [N m]"))
     figure, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 8))
     for axis, (name, label) in zip(axes, panels):
-        axis.plot(t[::every], result.column(name)[::every], lw=0.8)
+        values = result.column(name)
+        if name == "lift_to_weight" and frequency and len(t) > 2:
+            axis.plot(t[::every], values[::every], lw=0.5, color="0.75", label="instantaneous")
+            axis.plot(t[::every], cycle_mean(t, values, frequency)[::every], lw=1.0, label="mean over a cycle")
+            axis.legend(fontsize=7, loc="lower right")
+        else:
+            axis.plot(t[::every], values[::every], lw=0.8)
         axis.set_ylabel(label)
         axis.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")
@@ -73,9 +85,9 @@ def write_plot(path, result, title):
     plt.close(figure)
 
 
-def write_run(out_dir, result, summary, title):
+def write_run(out_dir, result, summary, title, frequency=None):
     """trace.csv, summary.json and plot.png of one run into ``out_dir``."""
     out_dir = Path(out_dir)
     write_trace(out_dir / "trace.csv", result.columns, result.data)
     write_json(out_dir / "summary.json", summary)
-    write_plot(out_dir / "plot.png", result, title)
+    write_plot(out_dir / "plot.png", result, title, frequency)

@@ -24,3 +24,15 @@ def test_flap_amplitude_of_a_drifting_sine():
     assert flap_amplitude(t, phi, f) == pytest.approx(1.07, abs=2e-3)
     assert np.isnan(flap_amplitude(t[:100], phi[:100], f))  # shorter than 20 cycles
     assert np.isnan(flap_amplitude(t[::100], phi[::100], f))  # 10 ms samples cannot resolve 38 ms cycles
+
+
+def test_cycle_mean_removes_the_flapping_ripple():
+    from cosim.metrics import cycle_mean
+
+    f = 26.3
+    t = np.arange(0, 1, 1e-4)
+    mean = cycle_mean(t, 1.0 + np.sin(2 * np.pi * 2 * f * t), f)  # lift ripple at twice the flapping rate
+    inside = slice(200, -200)  # away from the ends, where the window covers only part of a cycle
+    # the 380-sample window spans 0.9994 of a period: the ripple leaves < 1e-3 / (2 pi * 0.9994) ~ 2e-4
+    assert np.allclose(mean[inside], 1.0, atol=1e-3)
+    assert len(cycle_mean(t[:10], np.ones(10), f)) == 10  # shorter than a cycle
