@@ -526,7 +526,7 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
 # --- running on Dask --------------------------------------------------------------
 
 QUICK_BUDGET = dict(popsize=3, maxiter=2, step=5e-4)
-FULL_BUDGET = dict(popsize=10, maxiter=20, step=None)
+FULL_BUDGET = dict(popsize=5, maxiter=10, step=5e-4)  # about 20 min on 2 cores
 
 
 def budget_text(budget):
