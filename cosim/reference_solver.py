@@ -28,7 +28,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cosim.execution import RunResult, step_count
-from cosim.scenario import feedback_variable, resolve, trace_columns
+from cosim.scenario import Z_BOUND, feedback_variable, resolve, trace_columns
 from fmus.common import physics
 
 DEFAULT_RTOL = 1e-10
@@ -121,8 +121,6 @@ def reference_solve(scenario, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, method="DOP8
     co-simulation.  ``status`` is ``"diverged"`` when the solver fails or z
     leaves the master's bound.
     """
-    from cosim.scenario import Z_BOUND
-
     started = time.perf_counter()
     loop = _Loop(scenario)
     n_steps = step_count(scenario.t_end, scenario.step)
@@ -131,7 +129,7 @@ def reference_solve(scenario, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, method="DOP8
         grid = np.append(grid, scenario.t_end)
     grid[-1] = scenario.t_end
     if max_step is None:
-        max_step = 1.0 / (8.0 * scenario_frequency(loop))
+        max_step = default_max_step(loop.omega / (2.0 * pi))
     edges = _chunk_edges(scenario.t_end, loop.delay)
     y = loop.y0
     rows, status, message = [], "ok", ""
@@ -155,8 +153,9 @@ def reference_solve(scenario, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, method="DOP8
     return RunResult(columns, data, status, message, len(data), time.perf_counter() - started)
 
 
-def scenario_frequency(loop):
-    return loop.omega / (2.0 * pi)
+def default_max_step(frequency):
+    """The solver's largest step: 1/8 of the flapping period, s (``frequency`` in Hz)."""
+    return 1.0 / (8.0 * frequency)
 
 
 def _chunk_edges(t_end, delay):

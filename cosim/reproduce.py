@@ -17,7 +17,8 @@ import numpy as np
 from cosim import paper
 from cosim.metrics import cycle_mean
 from cosim.results import atomic_path, write_json
-from cosim.scenario import DEFAULT_STEP, Scenario
+from cosim.scenario import Scenario
+from fmus.common.physics import G, trim_rate_amplitude
 from fmus.common.species import SPECIES, species_parameters, table_ii
 
 PAPER_EIGENVALUES = {
@@ -141,7 +142,7 @@ def section_trajectories(report, quick):
         fig, axes = plt.subplots(4, 2, sharex="col", figsize=(9, 7))
         hover, hover_axes = plt.subplots(1, 3, figsize=(10, 2.6))
         for column, objective in enumerate(("z2", "wdot2")):
-            step = amplitude_step(f) if objective == "z2" else DEFAULT_STEP
+            step = amplitude_step(f) if objective == "z2" else None  # None: the ES default
             result, summary = run(Scenario(species=name, objective=objective, t_end=t_end, step=step))
             outcomes[(name, objective)] = summary
             if objective == "z2":
@@ -192,12 +193,13 @@ def section_open_loop(report):
     plt = _plt()
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
     finals = {}
+    frequency = species_parameters("hawkmoth")["f"]
     for controller, colour in (("open-loop", "r"), ("es", "b")):
         result, summary = run(Scenario(controller=controller, t_end=10.0))
         t = result.column("time")
         finals[controller] = summary["final_z"]
         axes[0].plot(*_thin(t, result.column("z")), colour, lw=0.8, label=controller)
-        axes[1].plot(*_thin(t, cycle_mean(t, result.column("w"), 26.3)), colour, lw=0.8)
+        axes[1].plot(*_thin(t, cycle_mean(t, result.column("w"), frequency)), colour, lw=0.8)
     axes[0].set_ylabel("z [m]")
     axes[1].set_ylabel("w [m/s], cycle mean")
     axes[1].set_xlabel("t [s]")
@@ -205,7 +207,7 @@ def section_open_loop(report):
     fig.tight_layout()
     report.add("3. Open loop at the trim amplitude vs ES (fig:open_loop_comparison)", report.figure("open_loop.png", fig),
                f"Hawkmoth, w0 = 0.2 m/s. Open loop = ES with K = 0 at a = sqrt(2 g / kL) = "
-               f"{np.sqrt(2 * 9.81 / species_parameters('hawkmoth')['kL']):.1f} rad/s. After 10 s the open loop has "
+               f"{trim_rate_amplitude(species_parameters('hawkmoth')['kL']):.1f} rad/s. After 10 s the open loop has "
                f"drifted to z = {finals['open-loop']:.2f} m (a slow descent, as in the paper's figure) while ES holds "
                f"z = {finals['es']:.4f} m.")
 
@@ -240,12 +242,6 @@ def section_es_vs_pid(report, runner):
 
 # --- 6. GA-optimal PID --------------------------------------------------------
 
-def _pid_scenario(species, w0, gains, t_end=20.0):
-    kp, ki, kd = gains
-    return Scenario(species=species, controller="pid", w0=w0, t_end=t_end,
-                    params={"controller.kp": kp, "controller.ki": ki, "controller.kd": kd})
-
-
 def _ga_note(ours, theirs):
     """Say whether our optimiser found better or worse gains than the paper's, by the runs themselves."""
     better = sum(1 for o, t in zip(ours, theirs) if o["status"] == "ok" and t["status"] == "ok"
@@ -262,8 +258,10 @@ def section_ga_pid(report, runner, tuner, budget):
     found = {case: tuner(case[0], case[1]) for case in cases}
     published = {**{(n, 0.2): paper.GA_PID_GAINS[n] for n in SPECIES},
                  **{("hawkmoth", w0): g for w0, g in paper.HAWKMOTH_GA_PID_GAINS.items()}}
-    scenarios = [_pid_scenario(n, w0, found[(n, w0)]) for n, w0 in cases]
-    scenarios += [_pid_scenario(n, w0, published[(n, w0)]) for n, w0 in cases]
+    from cosim.tuning import pid_scenario
+
+    scenarios = [pid_scenario(n, w0, 20.0, None, found[(n, w0)]) for n, w0 in cases]
+    scenarios += [pid_scenario(n, w0, 20.0, None, published[(n, w0)]) for n, w0 in cases]
     summaries = runner(scenarios)
     ours, theirs = summaries[:len(cases)], summaries[len(cases):]
     report.results["pid_gains"] = {n: list(found[(n, 0.2)]) for n in SPECIES}
@@ -430,9 +428,10 @@ WDOT2_READINGS = (
     ("as published: J = wdot^2, a = 183.92, K = 0.5", dict(objective="wdot2"), "Table III as written"),
     ("sign: K = -0.5", dict(objective="wdot2", params={"controller.K": -0.5}),
      "the descent direction flipped (minimising vs maximising)"),
-    ("units: wdot in g, K = 0.5/g^2", dict(objective="wdot2", params={"controller.K": 0.5 / 9.81**2}),
+    ("units: wdot in g, K = 0.5/g^2", dict(objective="wdot2", params={"controller.K": 0.5 / G**2}),
      "J measured in g^2 rather than m^2/s^4"),
-    ("units: eq. (Full_model_ESC) scaling, K = 0.5/I_F", dict(objective="wdot2", params={"controller.K": 0.5 / 1.37801e-7}),
+    ("units: eq. (Full_model_ESC) scaling, K = 0.5/I_F",
+     dict(objective="wdot2", params={"controller.K": 0.5 / species_parameters("hawkmoth")["I_F"]}),
      "the paper's equation divides the update by I_F once more"),
     ("objective (L/(mg) - 1)^2, K = 0.5", dict(objective="lift"), "the objective the LaTeX source keeps in a comment"),
     ("objective (L/(mg) - 1)^2, K = -0.5", dict(objective="lift", params={"controller.K": -0.5}),

@@ -29,7 +29,7 @@ from math import pi
 import numpy as np
 import sympy as sp
 
-from fmus.common.physics import G
+from fmus.common.physics import G, trim_rate_amplitude
 from fmus.common.species import species_parameters
 
 SMOOTHING_N = 50
@@ -93,7 +93,7 @@ def open_loop_eigenvalues(species):
     X = sp.Matrix([z, phi, w, phi_dot])
     w_dot, phi_ddot = _plant_field(p)
     Z = sp.Matrix([w, phi_dot, w_dot, phi_ddot])
-    Y = sp.Matrix([0, 0, 0, sp.sqrt(2 * G / p["kL"])])
+    Y = sp.Matrix([0, 0, 0, trim_rate_amplitude(p["kL"])])
     return _eigenvalues(averaged_field(Z, Y, X), X, {z: 0, phi: 0, w: 0, phi_dot: 0})
 
 
@@ -125,7 +125,7 @@ def shooting_trim(species, omega_factor=1.0):
             y = [solve_ivp(rhs, (0, period), [y[0], 0.0], rtol=1e-11, atol=1e-12).y[0, -1], 0.0]
         return solve_ivp(rhs, (0, period), y, rtol=1e-11, atol=1e-12).y[1, -1] / period
 
-    undamped = np.sqrt(2 * G / p["kL"]) * omega * p["I_F"]  # sqrt(2 g / kL) rate amplitude
+    undamped = trim_rate_amplitude(p["kL"]) * omega * p["I_F"]
     return brentq(mean_w_dot, 0.5 * undamped, 2.0 * undamped, xtol=1e-12 * undamped)
 
 

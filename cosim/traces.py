@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.paper import W0_CASES
-from cosim.reference_solver import DEFAULT_ATOL, DEFAULT_RTOL, reference_solve
+from cosim.reference_solver import DEFAULT_ATOL, DEFAULT_RTOL, default_max_step, reference_solve
 from cosim.results import atomic_path, read_trace, write_json, write_trace
 from cosim.scenario import Scenario, resolve
 from fmus.common.species import SPECIES
@@ -65,7 +65,7 @@ CATALOG = _catalog()
 def solver_settings(scenario):
     """The reference solver's options for a trace (recorded in its metadata)."""
     frequency = resolve(scenario)[0]["f"]
-    return {"method": METHOD, "rtol": DEFAULT_RTOL, "atol": DEFAULT_ATOL, "max_step": 1.0 / (8.0 * frequency)}
+    return {"method": METHOD, "rtol": DEFAULT_RTOL, "atol": DEFAULT_ATOL, "max_step": default_max_step(frequency)}
 
 
 def grid_scenario(scenario):
