@@ -14,9 +14,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from cosim.paper import ES_VS_HAND_PID
-from cosim.scenario import DEFAULT_STEP, Scenario
-from fmus.common.species import SPECIES
+from hoverfmu.cosim.hover.paper import ES_VS_HAND_PID
+from hoverfmu.cosim.hover.scenario import DEFAULT_STEP, Scenario
+from hoverfmu.fmus.common.species import SPECIES
 
 CASES = [(f"{s} ES", Scenario(species=s)) for s in SPECIES] + [
     ("hawkmoth ES delay 0.047 s", Scenario(delay=0.047)),
@@ -26,7 +26,7 @@ GRID = 0.01  # compare on a common 10 ms grid so that every step size shares the
 
 
 def _errors(job):
-    from cosim import reference, run
+    from hoverfmu.cosim import reference, run
 
     label, scenario, steps, tau_steps = job
     base = scenario.with_options(step=GRID / 10, record_every=10)
@@ -48,7 +48,7 @@ def main():
     args = parser.parse_args()
     steps = [float(s) for s in args.steps.split(",")]
     tau_steps = [float(s) for s in args.tau_steps.split(",")]
-    from cosim.fmu_store import fmu_paths
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
 
     fmu_paths()  # build once, before the workers start
     jobs = [(label, scenario, steps, tau_steps if "PID" not in label else [])

@@ -27,24 +27,24 @@ from pathlib import Path
 import numpy as np
 
 COSIM = """
-from cosim.execution import simulate
-from cosim.fmu_store import fmu_paths
-from cosim.scenario import Scenario, build_system
+from hoverfmu.cosim.master.execution import simulate
+from hoverfmu.cosim.hover.fmu_store import fmu_paths
+from hoverfmu.cosim.hover.scenario import Scenario, build_system
 scenario = Scenario(t_end=10.0)
 result = simulate(build_system(scenario), fmu_paths({fmu_dir!r}), scenario.step, scenario.t_end)
 assert result.status == "ok"
 """
-CLI = [sys.executable, "-m", "cosim.cli", "run", "--t-end", "10", "--fmu-dir"]
+CLI = [sys.executable, "-m", "hoverfmu.cosim.cli", "run", "--t-end", "10", "--fmu-dir"]
 REFERENCE = """
-from cosim import Scenario, reference
+from hoverfmu.cosim import Scenario, reference
 result, summary = reference(Scenario(t_end=10.0))
 assert summary["status"] == "ok"
 """
 RK45 = """
 from math import pi
 from scipy.integrate import solve_ivp
-from fmus.common import physics
-from fmus.common.species import species_parameters
+from hoverfmu.fmus.common import physics
+from hoverfmu.fmus.common.species import species_parameters
 p = species_parameters("hawkmoth")
 c, a, K, omega = (p["kd1"], p["kL"], p["kd2"], p["kd3"]), p["a_z2"], p["K_z2"], 2 * pi * p["f"]
 def rhs(t, y):
@@ -90,9 +90,9 @@ def per_call(function, n=20000):
 
 def fmu_overheads(fmu_dir, step):
     """Per-FMU cost of one step's FMI calls, and of the same model code called directly."""
-    from cosim.scenario import Scenario, build_system
-    from cosim.slave import FmuSlave
-    from fmus.build import model_class
+    from hoverfmu.cosim.hover.scenario import Scenario, build_system
+    from hoverfmu.cosim.master.slave import FmuSlave
+    from hoverfmu.fmus.build import model_class
 
     system = build_system(Scenario())
     rows = []
@@ -138,9 +138,9 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from cosim import Scenario, reference, run
-    from cosim.scenario import DEFAULT_STEP
-    from fmus.build import build_all_isolated
+    from hoverfmu.cosim import Scenario, reference, run
+    from hoverfmu.cosim.hover.scenario import DEFAULT_STEP
+    from hoverfmu.fmus.build import build_all_isolated
 
     with tempfile.TemporaryDirectory() as fmu_dir:
         build_all_isolated(fmu_dir)

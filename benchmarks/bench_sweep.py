@@ -32,8 +32,8 @@ delay = [0.0, 0.047]
 
 def measure(sweep, workers, fmu_dir, repeat, scratch):
     """(cluster start-up s, median sweep s, mean task s) on a LocalCluster of ``workers``."""
-    from cosim.dask_runner import open_client, read_fmus, ship_fmus
-    from cosim.sweep import execute_sweep
+    from hoverfmu.cosim.studies.dask_runner import open_client, read_fmus, ship_fmus
+    from hoverfmu.cosim.studies.sweep import execute_sweep
 
     started = time.perf_counter()
     with open_client(workers) as client:
@@ -53,8 +53,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from cosim.sweep import load_sweep
-    from fmus.build import build_all_isolated
+    from hoverfmu.cosim.studies.sweep import load_sweep
+    from hoverfmu.fmus.build import build_all_isolated
 
     with tempfile.TemporaryDirectory() as scratch:
         fmu_dir = Path(scratch) / "fmus"

@@ -7,7 +7,7 @@ FMU through fmpy), ``algorithm`` (what happens at a communication point),
 ``reference`` solves the same loop monolithically.
 """
 
-from cosim.api import reference, run
-from cosim.scenario import Scenario, ScenarioError, load_scenario
+from hoverfmu.cosim.hover.api import reference, run
+from hoverfmu.cosim.hover.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "reference", "run"]

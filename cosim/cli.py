@@ -10,8 +10,8 @@ import sys
 from math import isfinite
 from pathlib import Path
 
-from cosim.scenario import CONTROLLERS, OBJECTIVES, WIRINGS, Scenario, ScenarioError, load_scenario
-from fmus.common.species import COEFFICIENT_SETS, SPECIES
+from hoverfmu.cosim.hover.scenario import CONTROLLERS, OBJECTIVES, WIRINGS, Scenario, ScenarioError, load_scenario
+from hoverfmu.fmus.common.species import COEFFICIENT_SETS, SPECIES
 
 
 class UsageError(Exception):
@@ -172,10 +172,10 @@ def _progress(total):
 
 
 def _run(args, solver):
-    from cosim.api import reference, run
-    from cosim.execution import step_count
-    from cosim.results import write_run
-    from cosim.slave import FmuCallError
+    from hoverfmu.cosim.hover.api import reference, run
+    from hoverfmu.cosim.master.execution import step_count
+    from hoverfmu.cosim.hover.results import write_run
+    from hoverfmu.cosim.master.slave import FmuCallError
 
     scenario = _scenario(args)
     try:
@@ -189,9 +189,7 @@ def _run(args, solver):
         raise UsageError(str(error)) from None
     summary["scenario"] = scenario.to_dict()
     summary["solver"] = solver
-    from cosim.scenario import resolve
-
-    write_run(args.out, result, summary, _title(scenario, solver), resolve(scenario)[0]["f"])
+    write_run(args.out, result, summary, _title(scenario, solver), scenario.setup.frequency)
     print(f"{solver}: {summary['status']}, final z = {summary['final_z']:.6g} m, "
           f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s -> {args.out}")
     if summary["status"] != "ok":
@@ -201,7 +199,7 @@ def _run(args, solver):
 
 
 def _build(args):
-    from fmus.build import build_all_isolated
+    from hoverfmu.fmus.build import build_all_isolated
 
     for name, path in build_all_isolated(args.out).items():
         print(f"{name}: {path}")
@@ -209,7 +207,7 @@ def _build(args):
 
 
 def _species(_args):
-    from fmus.common.species import COEFFICIENT_NAMES, species_parameters
+    from hoverfmu.fmus.common.species import COEFFICIENT_NAMES, species_parameters
 
     keys = COEFFICIENT_NAMES + ("f", "a_z2", "K_z2", "a_wdot2", "K_wdot2")
     print(f"{'species':<12}" + "".join(f"{k:>13}" for k in keys))
@@ -228,7 +226,7 @@ def _species(_args):
 
 def _cluster_inputs(args):
     """FMU bytes for the cluster (built into the cache on first use); bad --fmu-dir is exit 2."""
-    from cosim.dask_runner import read_fmus
+    from hoverfmu.cosim.studies.dask_runner import read_fmus
 
     try:
         return read_fmus(args.fmu_dir)
@@ -237,8 +235,8 @@ def _cluster_inputs(args):
 
 
 def _sweep(args):
-    from cosim.dask_runner import ClusterError, content_hash, open_client, ship_fmus
-    from cosim.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
+    from hoverfmu.cosim.studies.dask_runner import ClusterError, content_hash, open_client, ship_fmus
+    from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
 
     try:
         sweep = load_sweep(args.sweep_file)
@@ -259,8 +257,8 @@ def _fixed(value):
 
 
 def _tune_pid(args):
-    from cosim.dask_runner import ClusterError, open_client, ship_fmus
-    from cosim.tuning import pid_scenario, tune_pid, write_tuning
+    from hoverfmu.cosim.studies.dask_runner import ClusterError, open_client, ship_fmus
+    from hoverfmu.cosim.studies.tuning import pid_scenario, tune_pid, write_tuning
 
     if args.seed < 0:
         raise UsageError(f"seed must be >= 0, got {args.seed}")
@@ -293,7 +291,7 @@ def _tune_pid(args):
 
 
 def _regenerate_traces(args):
-    from cosim.traces import CATALOG, TRACES_DIR, regenerate
+    from hoverfmu.cosim.verification.traces import CATALOG, TRACES_DIR, regenerate
 
     names = args.trace or list(CATALOG)
     unknown = [name for name in names if name not in CATALOG]
@@ -306,9 +304,9 @@ def _regenerate_traces(args):
 
 
 def _verify(args):
-    from cosim import verify
-    from cosim.fmu_store import fmu_paths
-    from cosim.traces import TRACES_DIR, stored_names
+    from hoverfmu.cosim.verification import verify
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.verification.traces import TRACES_DIR, stored_names
 
     folder = args.traces or TRACES_DIR
     step = args.step  # None: each scenario at its controller's default step
@@ -338,9 +336,9 @@ def _verify(args):
 
 
 def _export_ssp(args):
-    from cosim.fmu_store import fmu_paths
-    from cosim.ssp import export_ssp, models_needed
-    from fmus.build import BLOCKS
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.hover.ssp import export_ssp, models_needed
+    from hoverfmu.fmus.models import BLOCKS
 
     if args.out.suffix != ".ssp" or args.out.is_dir():
         raise UsageError(f"--out must name a .ssp file, got {str(args.out)!r}")
@@ -360,8 +358,8 @@ def _export_ssp(args):
 
 
 def _reproduce(args):
-    from cosim import reproduce
-    from cosim.dask_runner import ClusterError, open_client, ship_fmus
+    from hoverfmu.cosim.studies import reproduce
+    from hoverfmu.cosim.studies.dask_runner import ClusterError, open_client, ship_fmus
 
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} is a file, not a folder")

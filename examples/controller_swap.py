@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from cosim import Scenario, run
+from hoverfmu.cosim import Scenario, run
 
 figure, axis = plt.subplots(figsize=(7, 3.5))
 for controller in ("es", "pid", "open-loop"):

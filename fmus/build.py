@@ -1,171 +1,257 @@
-"""Build the hoverfmu FMUs with pythonfmu and complete their model descriptions.
+"""Build the hoverfmu FMUs, of either kind, from one source per model.
 
-Each FMU packs its model file, the shared ``fmus/common`` package (equations,
-species data, FMI plumbing) and pythonfmu's own Python files, so it imports
-nothing from this repository at run time.  pythonfmu 0.7 writes no units, so
-the model description is completed here from each model's ``VARIABLES`` table:
-a ``unit`` on every physical Real and the matching ``UnitDefinitions``.
+pythonfmu kind (the default)
+    The model in Python, run by pythonfmu 0.7's binary.  The FMU carries all
+    the Python it runs: the model file, ``fmus/common`` and pythonfmu's own
+    Python files, packed as one package named by a hash of its content
+    (``resources/_hoverfmu_<hash>/``) and loaded through a module of the same
+    hash (``resources/<Name>_<hash>.py``).  So it runs exactly that code
+    whatever the importing process has imported, and two builds of the same
+    model from different sources, loaded in one process, each run their own.
+    In front of pythonfmu's binary sits the FMI front (``fmus/c``), compiled
+    for linux64, the one platform pythonfmu's binary is shipped and tested
+    for; without a C compiler the FMU keeps pythonfmu's binary alone (and
+    the build says what that costs).
 
-With a C compiler the status shim goes in front of pythonfmu's binary and the
-building interpreter's libpython and home are recorded, so the FMUs also load
-in native (C/C++) hosts; without one they need a Python host.
+native kind
+    The same model in C (``fmus/<folder>/<Name>.c`` behind the same front):
+    Co-Simulation and Model Exchange, ``binaries/linux64`` (system compiler),
+    ``binaries/win64`` (mingw-w64, when installed) and ``sources/`` (every C
+    file the model description lists), with no Python at all.
+
+Both kinds get their model description (``fmus/description.py``) and the C
+table of their variables (``fmus/interface_c.py``) from the model's
+``VARIABLES``, and are written byte-for-byte the same from the same
+sources and tools.
 """
 
-import importlib
+import hashlib
+import importlib.metadata
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import zipfile
 from pathlib import Path
-from xml.etree import ElementTree
 
-from pythonfmu.builder import FmuBuilder
+from . import interface_c
+from .compiler import C_DIR, PLATFORMS, CompileError, compile_library, fmi_headers, missing_reason
+from .description import model_description, model_guid
+from .models import ALL_MODELS, FMUS_DIR, KINDS, MODELS, check_name, model_folder
+from .python_host import python_record
 
-from fmus.common.fmi import UNITS
-from fmus.shim import compile_shim, install_shim, python_config
+FRONT_SOURCES = ("front.c", "platform.c")
+PYTHONFMU_SOURCES = FRONT_SOURCES + ("pythonfmu_backend.c", "python_loader.c", "exit_cleanup.c")
+NATIVE_SOURCES = FRONT_SOURCES + ("native.c", "physics.c")
+NATIVE_HEADERS = ("front.h", "platform.h", "native.h", "physics.h")
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+PYTHONFMU_RUNTIME = ("fmi2slave.py", "enums.py", "variables.py", "logmsg.py", "default_experiment.py", "_version.py")
+"""pythonfmu's Python files that its binary's model needs at run time (the builder is not carried)."""
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+LOADER = '''"""The module pythonfmu's binary loads (resources/slavemodule.txt names it).
 
-FMUS_DIR = Path(__file__).resolve().parent
-MODELS = {
-    # model name: (folder, module path)
-    "FlappingPlant": ("plant", "fmus.plant.FlappingPlant"),
-    "EsController": ("es_controller", "fmus.es_controller.EsController"),
-    "PidController": ("pid_controller", "fmus.pid_controller.PidController"),
-}
-BLOCKS = {
-    # FMUs of the master's function blocks, built on demand (hoverfmu export-ssp)
-    "TransportDelay": ("transport_delay", "fmus.transport_delay.TransportDelay"),
-    "GaussianNoise": ("gaussian_noise", "fmus.gaussian_noise.GaussianNoise"),
-}
-ALL_MODELS = {**MODELS, **BLOCKS}
-FMU_OPTIONS = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+pythonfmu 0.7 releases, once per fmi2Instantiate, a reference to this module's
+globals that it does not own (findClass: Py_DECREF of PyModule_GetDict's
+borrowed reference).  The model's constructor, which runs after each of those,
+gives one back (fmus/common/fmi.py), and _SPARE holds one more for the call
+in which it is taken, so the globals are never freed under the module.
+"""
 
+from {package}.{folder}.{name} import {name}  # noqa: F401
 
-def model_class(name):
-    """The Python class of a model, for its ``VARIABLES`` table."""
-    module = importlib.import_module(ALL_MODELS[name][1])
-    return getattr(module, name)
-
-
-def _stage_common(stage):
-    """Copy the shared package to stage/fmus so the FMU imports it as ``fmus.common``."""
-    package = stage / "fmus"
-    (package / "common").mkdir(parents=True)
-    shutil.copy2(FMUS_DIR / "__init__.py", package / "__init__.py")
-    for source in (FMUS_DIR / "common").glob("*.py"):
-        shutil.copy2(source, package / "common" / source.name)
-    return package
+_SPARE = globals()
+'''
 
 
-def _complete_description(description_xml, variables):
-    """Return the model description with units, UnitDefinitions and InitialUnknowns."""
-    root = ElementTree.fromstring(description_xml)
-    units = {v.name: v.unit for v in variables if v.unit}
-    for scalar in root.iter("ScalarVariable"):
-        unit = units.get(scalar.get("name"))
-        real = scalar.find("Real")
-        if unit and real is not None:
-            real.set("unit", unit)
-    used = sorted(set(units.values()))
-    definitions = ElementTree.Element("UnitDefinitions")
-    for name in used:
-        unit = ElementTree.SubElement(definitions, "Unit", name=name)
-        ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
-    # Schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
-    if used:  # the schema wants at least one Unit in UnitDefinitions
-        position = list(root).index(root.find("CoSimulation")) + 1
-        root.insert(position, definitions)
-    # Outputs are 'calculated' at initialization, so FMI 2.0 wants them listed here too.
-    structure = root.find("ModelStructure")
-    outputs = structure.find("Outputs")
-    if outputs is not None and structure.find("InitialUnknowns") is None:
-        initial = ElementTree.SubElement(structure, "InitialUnknowns")
-        for unknown in outputs:
-            ElementTree.SubElement(initial, "Unknown", index=unknown.get("index"))
-    ElementTree.indent(root)
-    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+def version_text(kind):
+    version = importlib.metadata.version("hoverfmu")
+    if kind == "pythonfmu":
+        return f"hoverfmu {version} (pythonfmu {importlib.metadata.version('pythonfmu')})"
+    return f"hoverfmu {version} (native)"
 
 
-def _rewrite_description(fmu_path, variables):
-    """Replace modelDescription.xml inside the FMU archive (atomically)."""
-    tmp = fmu_path.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(fmu_path) as source, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as target:
-        for item in source.infolist():
-            data = source.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = _complete_description(data, variables)
-            target.writestr(item.filename, data)
-    os.replace(tmp, fmu_path)
+def _digest(files):
+    """Hash of {archive name: bytes}."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+    return digest.hexdigest()
 
 
-def build_fmu(name, out_dir, shim=None):
-    """Build one FMU into ``out_dir``; return its path (written atomically).
+def _documentation(name):
+    folder = model_folder(name)
+    return {f"documentation/{p.name}": p.read_bytes() for p in sorted(folder.iterdir())
+            if p.suffix in (".md", ".csv")}
 
-    ``shim`` is a compiled status shim (:func:`fmus.shim.compile_shim`) to put
-    in front of pythonfmu's Linux binary, or None to keep that binary alone.
-    With the shim, this interpreter's libpython and home are recorded for
-    native hosts (:func:`fmus.shim.python_config`).
-    """
-    if name not in ALL_MODELS:
-        raise KeyError(f"unknown FMU {name!r}; choose one of {', '.join(ALL_MODELS)}")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    folder, _ = ALL_MODELS[name]
-    script = FMUS_DIR / folder / f"{name}.py"
-    with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
-        staged = _stage_common(Path(tmp))
-        documentation = Path(tmp) / "documentation"
-        documentation.mkdir()
-        for extra in (FMUS_DIR / folder).glob("*"):
-            if extra.suffix in (".md", ".csv"):  # the readme and the reference result
-                shutil.copy2(extra, documentation / extra.name)
-        built = Path(FmuBuilder.build_FMU(script, dest=Path(tmp) / "out", project_files=[staged],
-                                          documentation_folder=documentation, **FMU_OPTIONS))
-        _rewrite_description(built, model_class(name).VARIABLES)
-        if shim is not None:
-            install_shim(built, shim, python_config())
-        target = out_dir / f"{name}.fmu"
-        partial = target.with_suffix(".fmu.part")
-        shutil.move(str(built), str(partial))
-        os.replace(partial, target)
+
+# --- the pythonfmu kind ---------------------------------------------------------
+
+def _python_package(name):
+    """{path in the package: bytes}: the model, fmus/common and pythonfmu's runtime files."""
+    import pythonfmu
+
+    folder = ALL_MODELS[name]
+    files = {"__init__.py": b'"""The Python code of one hoverfmu FMU (packed by hoverfmu.fmus.build)."""\n',
+             f"{folder}/__init__.py": b"", f"{folder}/{name}.py": (model_folder(name) / f"{name}.py").read_bytes()}
+    for path in sorted((FMUS_DIR / "common").glob("*.py")):
+        files[f"common/{path.name}"] = path.read_bytes()
+    pythonfmu_dir = Path(pythonfmu.__file__).resolve().parent
+    for module in PYTHONFMU_RUNTIME:
+        files[f"_pythonfmu/{module}"] = (pythonfmu_dir / module).read_bytes()
+    files["_pythonfmu/__init__.py"] = (
+        b'"""pythonfmu\'s Python side, the copy this FMU carries (see hoverfmu.fmus._pythonfmu)."""\n'
+        b"from .default_experiment import DefaultExperiment\n"
+        b"from .enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability\n"
+        b"from .fmi2slave import Fmi2Slave\n"
+        b"from .variables import Boolean, Integer, Real, String\n")
+    return files
+
+
+def _pythonfmu_binary():
+    import pythonfmu
+
+    return (Path(pythonfmu.__file__).resolve().parent / "resources" / "binaries" / "linux64"
+            / "libpythonfmu-export.so").read_bytes()
+
+
+def _pythonfmu_entries(name, work):
+    """(files of the archive, notes) of the pythonfmu kind of ``name``."""
+    package = _python_package(name)
+    package_hash = _digest(package)[:16]
+    package_name, module = f"_hoverfmu_{package_hash}", f"{name}_{package_hash}"
+    files = {f"resources/{package_name}/{path}": data for path, data in package.items()}
+    files[f"resources/{module}.py"] = LOADER.format(package=package_name, folder=ALL_MODELS[name], name=name).encode()
+    files["resources/slavemodule.txt"] = module.encode()
+    files.update(_documentation(name))
+    front_sources = {s: (C_DIR / s).read_bytes() for s in PYTHONFMU_SOURCES}
+    guid = model_guid(name, "pythonfmu", _digest({**files, **{f"c/{k}": v for k, v in front_sources.items()}}))
+    files["modelDescription.xml"] = model_description(name, "pythonfmu", guid, version_text("pythonfmu"))
+    binary, notes = _pythonfmu_binary(), []
+    reason = missing_reason("linux64")
+    if reason is None:
+        interface_c.write(work, name, "pythonfmu", guid)
+        front = compile_library("linux64", [C_DIR / s for s in PYTHONFMU_SOURCES] + [work / "model_interface.c"],
+                                [work, C_DIR], work / f"{name}.so", libraries=("dl",))
+        files[f"binaries/linux64/{name}.so"] = front.read_bytes()
+        files[f"binaries/linux64/{name}{interface_c.PYTHONFMU_SUFFIX}.so"] = binary
+        record = python_record()
+        if record is None:
+            notes.append("this Python has no shared libpython: the pythonfmu FMUs need a Python host "
+                         "(native C/C++ hosts cannot start their embedded Python); the native kind needs none")
+        else:
+            files[interface_c.PYTHON_RECORD] = record.encode()
+    else:
+        files[f"binaries/linux64/{name}.so"] = binary
+        notes.append(f"{reason}: the pythonfmu FMUs were built without their FMI front; they need a Python host, "
+                     "and they neither enforce the FMI 2.0 state machine nor check call arguments")
+    return files, notes
+
+
+# --- the native kind ----------------------------------------------------------------
+
+def native_sources(name):
+    """The C files of the native ``name`` as listed in its model description (generated ones last)."""
+    return [*NATIVE_SOURCES, f"{name}.c", "model_interface.c"]
+
+
+def _native_entries(name, work):
+    """(files of the archive, notes) of the native kind of ``name``."""
+    sources = {f"sources/{s}": (C_DIR / s).read_bytes() for s in NATIVE_SOURCES + NATIVE_HEADERS}
+    sources[f"sources/{name}.c"] = (model_folder(name) / f"{name}.c").read_bytes()
+    headers = fmi_headers()
+    if headers is not None:  # the standard's headers, so that sources/ compiles on its own
+        sources.update({f"sources/{h}": (headers / h).read_bytes() for h in FMI_HEADERS})
+    files = {**sources, **_documentation(name)}
+    guid = model_guid(name, "native", _digest(files))
+    interface_c.write(work, name, "native", guid)
+    files["sources/model_interface.h"] = (work / "model_interface.h").read_bytes()
+    files["sources/model_interface.c"] = (work / "model_interface.c").read_bytes()
+    files["modelDescription.xml"] = model_description(name, "native", guid, version_text("native"),
+                                                      native_sources(name))
+    source_dir = work / "sources"
+    source_dir.mkdir()
+    for path, data in files.items():
+        if path.startswith("sources/"):
+            (source_dir / path[len("sources/"):]).write_bytes(data)
+    notes = []
+    for platform in PLATFORMS:
+        reason = missing_reason(platform)
+        if reason is not None:
+            notes.append(f"{reason}: the native FMUs carry no binaries/{platform}")
+            continue
+        suffix = ".dll" if platform == "win64" else ".so"
+        target = compile_library(platform, [source_dir / s for s in native_sources(name)], [source_dir],
+                                 work / f"{name}-{platform}{suffix}")
+        files[f"binaries/{platform}/{name}{suffix}"] = target.read_bytes()
+    return files, notes
+
+
+# --- writing ---------------------------------------------------------------------------
+
+def _write_archive(files, target):
+    """Write the FMU atomically with fixed dates, as an ordinary 0644 file (under umask 022)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    os.close(handle)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+            for path in sorted(files):
+                info = zipfile.ZipInfo(path, date_time=ZIP_DATE)
+                info.external_attr = (0o755 if path.startswith("binaries/") else 0o644) << 16
+                info.compress_type = zipfile.ZIP_DEFLATED
+                archive.writestr(info, files[path])
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return target
 
 
-def build_all(out_dir, names=tuple(MODELS)):
-    """Build the FMUs ``names`` (default: the three models) into ``out_dir``.
+def build_fmu(name, out_dir, kind="pythonfmu"):
+    """Build model ``name`` as ``kind`` into ``out_dir/<name>.fmu``; return (path, notes).
 
-    With a C compiler each gets the status shim and loads in native hosts too.
-    Returns {name: path}.  Without a compiler the FMUs still work in Python
-    hosts; their errors then arrive as logged messages with fmi2OK/fmi2Discard
-    statuses.  Either limitation is printed as a ``note:`` line.
+    ``notes`` are sentences on what the FMU lacks on this machine (no C
+    compiler, no mingw-w64, no shared libpython).
     """
-    with tempfile.TemporaryDirectory(prefix="hoverfmu_shim_") as tmp:
-        shim = compile_shim(tmp)
-        if shim is None:
-            print("note: no C compiler: FMUs built without the status shim; they need a Python host "
-                  "(fmpy or another Python master), and their errors are logged while calls return "
-                  "fmi2OK/fmi2Discard")
-        elif python_config() is None:
-            print("note: this Python has no shared libpython: the FMUs need a Python host "
-                  "(native C/C++ hosts cannot start their embedded Python)")
-        return {name: build_fmu(name, out_dir, shim) for name in names}
+    check_name(name)
+    if kind not in KINDS:
+        raise KeyError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
+    with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
+        entries = _pythonfmu_entries if kind == "pythonfmu" else _native_entries
+        files, notes = entries(name, Path(tmp))
+        return _write_archive(files, Path(out_dir) / f"{name}.fmu"), notes
 
 
-def build_all_isolated(out_dir, names=tuple(MODELS)):
+def build_all(out_dir, names=tuple(MODELS), kind="pythonfmu", report=print):
+    """Build the FMUs ``names`` (default: the three models); return {name: path}.
+
+    What the FMUs lack on this machine is reported once, as ``note:`` lines.
+    """
+    paths, notes = {}, []
+    for name in names:
+        paths[name], fmu_notes = build_fmu(name, out_dir, kind)
+        notes += [n for n in fmu_notes if n not in notes]
+    for note in notes:
+        report(f"note: {note}")
+    return paths
+
+
+def build_all_isolated(out_dir, names=tuple(MODELS), kind="pythonfmu"):
     """:func:`build_all` in a child interpreter; return {name: path}.
 
-    pythonfmu's builder imports each model module under its bare name and
-    leaves it in ``sys.modules``; a process that later loads the FMUs would
-    share those modules with pythonfmu's runtime, which has been seen to
-    corrupt the heap at exit.  Building in a child process keeps the two apart.
+    Building imports the model modules; a child keeps the building process a
+    plain importer of the FMUs it then loads.
     """
-    import subprocess
-    import sys
-
     out_dir = Path(out_dir)
-    result = subprocess.run([sys.executable, "-m", "fmus.build", str(out_dir), *names],
+    result = subprocess.run([sys.executable, "-m", "hoverfmu.fmus.build", str(out_dir), kind, *names],
                             capture_output=True, text=True)
     if result.returncode != 0:
-        raise RuntimeError(f"building the FMUs failed: {result.stderr.strip().splitlines()[-1:]}")
+        last = (result.stderr.strip().splitlines() or ["no message"])[-1]
+        raise CompileError(f"building the {kind} FMUs failed: {last}")
     for line in result.stdout.splitlines():
         if line.startswith("note:"):
             print(line)
@@ -173,7 +259,6 @@ def build_all_isolated(out_dir, names=tuple(MODELS)):
 
 
 if __name__ == "__main__":
-    import sys
-
-    for model, path in build_all(sys.argv[1], tuple(sys.argv[2:]) or tuple(MODELS)).items():
+    folder, chosen_kind, *chosen = sys.argv[1:]
+    for model, path in build_all(folder, tuple(chosen) or tuple(MODELS), chosen_kind).items():
         print(f"{model}: {path}")

@@ -17,11 +17,33 @@ def _private_cache(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
-    from fmus.build import build_all_isolated
+    from hoverfmu.fmus.build import build_all_isolated
 
     out = tmp_path_factory.mktemp("fmus")
     build_all_isolated(out)
     return out
+
+
+@pytest.fixture(scope="session")
+def native_fmu_dir(tmp_path_factory):
+    """All five models as native FMUs (linux64, win64 with mingw-w64, sources), built once."""
+    from hoverfmu.fmus.build import build_all_isolated
+    from hoverfmu.fmus.compiler import missing_reason
+    from hoverfmu.fmus.models import ALL_MODELS
+
+    reason = missing_reason("linux64")
+    if reason is not None:
+        pytest.skip(f"{reason}: the native FMUs have no binary to load here")
+    out = tmp_path_factory.mktemp("native_fmus")
+    build_all_isolated(out, tuple(ALL_MODELS), "native")
+    return out
+
+
+@pytest.fixture(scope="session")
+def fmu_dirs(fmu_dir, block_fmu_dir, native_fmu_dir):
+    """{kind: {model: .fmu path}} of every FMU of both kinds."""
+    pythonfmu = {p.stem: p for p in [*fmu_dir.glob("*.fmu"), *block_fmu_dir.glob("*.fmu")]}
+    return {"pythonfmu": pythonfmu, "native": {p.stem: p for p in native_fmu_dir.glob("*.fmu")}}
 
 
 @pytest.fixture(scope="session")
@@ -35,7 +57,8 @@ def paper_source():
 @pytest.fixture(scope="session")
 def block_fmu_dir(tmp_path_factory):
     """The function-block FMUs (TransportDelay, GaussianNoise), built once, in a child process."""
-    from fmus.build import BLOCKS, build_all_isolated
+    from hoverfmu.fmus.build import build_all_isolated
+    from hoverfmu.fmus.models import BLOCKS
 
     out = tmp_path_factory.mktemp("block_fmus")
     build_all_isolated(out, tuple(BLOCKS))
@@ -45,7 +68,7 @@ def block_fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def client():
     """A 2-worker Dask LocalCluster shared by the sweep and tuning tests."""
-    from cosim.dask_runner import open_client
+    from hoverfmu.cosim.studies.dask_runner import open_client
 
     with open_client(workers=2) as dask_client:
         yield dask_client
@@ -54,6 +77,6 @@ def client():
 @pytest.fixture(scope="session")
 def fmu_hash(client, fmu_dir):
     """The session's FMUs, shipped to the shared cluster."""
-    from cosim.dask_runner import read_fmus, ship_fmus
+    from hoverfmu.cosim.studies.dask_runner import read_fmus, ship_fmus
 
     return ship_fmus(client, read_fmus(fmu_dir))

@@ -5,11 +5,11 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.functions import GaussianNoise, TransportDelay
-from cosim.slave import FmuSlave
-from fmus.build import BLOCKS, model_class
-from fmus.common.blocks import NormalSequence, commit_sample, delayed_value, noise_samples
-from fmus.docs import readme_path, updated_readme
+from hoverfmu.cosim.master.functions import GaussianNoise, TransportDelay
+from hoverfmu.cosim.master.slave import FmuSlave
+from hoverfmu.fmus.models import BLOCKS, model_class
+from hoverfmu.fmus.common.blocks import NormalSequence, commit_sample, delayed_value, noise_samples
+from hoverfmu.fmus.docs import readme_path, updated_readme
 
 
 @pytest.mark.parametrize("name", BLOCKS)
@@ -19,7 +19,7 @@ def test_block_fmu_validates_and_its_readme_is_current(block_fmu_dir, name):
     description = read_model_description(str(path))
     assert {v.name for v in description.modelVariables} == {v.name for v in model_class(name).VARIABLES}
     assert description.defaultExperiment is not None
-    assert readme_path(name).read_text() == updated_readme(name), "run: python -m fmus.docs"
+    assert readme_path(name).read_text() == updated_readme(name), "run: python -m hoverfmu.fmus.docs"
 
 
 def test_delay_keeps_only_the_samples_it_still_needs():

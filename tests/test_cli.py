@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.cli import main
-from cosim.results import read_trace
+from hoverfmu.cosim.cli import main
+from hoverfmu.cosim.hover.results import read_trace
 
 BAD_INPUTS = [
     ["--species", "mosquito"], ["--controller", "lqr"], ["--objective", "z3"], ["--wiring", "foh"],
@@ -93,7 +93,7 @@ def test_species_lists_sources(capsys):
 
 
 def test_cli_process_bad_input_has_no_traceback(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--step", "-1", "--out", str(tmp_path / "o")],
+    result = subprocess.run([sys.executable, "-m", "hoverfmu.cosim.cli", "run", "--step", "-1", "--out", str(tmp_path / "o")],
                             capture_output=True, text=True)
     assert result.returncode == 2
     assert result.stderr == "hoverfmu: error: step must be > 0 s, got -1.0\n"

@@ -10,8 +10,8 @@ converged far below these bounds (rtol 1e-10 vs 1e-12 differ by < 1e-6).
 import numpy as np
 import pytest
 
-from cosim import Scenario, reference, run
-from cosim.paper import ES_VS_HAND_PID
+from hoverfmu.cosim import Scenario, reference, run
+from hoverfmu.cosim.hover.paper import ES_VS_HAND_PID
 
 
 def relative_z_error(scenario, fmu_dir):

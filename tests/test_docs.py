@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from cosim.model_references import CASES, model_reference, reference_path
-from cosim.results import read_trace
-from fmus.build import MODELS
-from fmus.docs import readme_path, updated_readme
+from hoverfmu.cosim.verification.model_references import CASES, model_reference, reference_path
+from hoverfmu.cosim.hover.results import read_trace
+from hoverfmu.fmus.models import MODELS
+from hoverfmu.fmus.docs import readme_path, updated_readme
 
 
 @pytest.mark.parametrize("name", MODELS)
 def test_readme_variable_table_is_current(name):
-    assert readme_path(name).read_text() == updated_readme(name), "run: python -m fmus.docs"
+    assert readme_path(name).read_text() == updated_readme(name), "run: python -m hoverfmu.fmus.docs"
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -20,7 +20,7 @@ def test_stored_model_reference_is_what_the_solver_produces(name):
     columns, data = model_reference(name)
     assert stored_columns == columns
     # stored with 10 significant digits; the solver is deterministic
-    assert np.allclose(stored, data, rtol=1e-9, atol=1e-12), "run: python -m cosim.model_references"
+    assert np.allclose(stored, data, rtol=1e-9, atol=1e-12), "run: python -m hoverfmu.cosim.verification.model_references"
 
 
 def test_fmu_carries_its_readme_and_reference(fmu_dir):

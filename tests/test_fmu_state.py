@@ -12,7 +12,7 @@ from math import pi, sin
 import pytest
 from fmpy import read_model_description
 
-from cosim.slave import FmuSlave
+from hoverfmu.cosim.master.slave import FmuSlave
 
 H = 2e-3
 CASES = {

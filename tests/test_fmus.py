@@ -1,43 +1,90 @@
-"""Each FMU built, validated and stepped through fmpy; FMI errors for bad input."""
+"""Each FMU of both kinds built, validated and stepped through fmpy; FMI errors for bad input."""
 
+import os
+import stat
 import subprocess
 import sys
+import zipfile
 from math import cos, pi, sin
 
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.slave import FmuCallError, FmuSlave
-from fmus.build import MODELS, model_class
-from fmus.shim import find_c_compiler
+from hoverfmu.cosim.master.slave import FmuCallError, FmuSlave
+from hoverfmu.fmus.compiler import missing_reason
+from hoverfmu.fmus.models import ALL_MODELS, MODELS, model_class
 
-# With a C compiler the build links the status shim, and errors return fmi2Error (3);
-# without it pythonfmu's binary answers fmi2OK/fmi2Discard and only the logged message tells.
-ERROR_STATUSES = (3,) if find_c_compiler() else (0, 2)
-
+KINDS = ("pythonfmu", "native")
+ERROR = 3
 PAPER_CASE = {"FlappingPlant": {"w0": 0.2, "kd1": 0.0353739, "f": 26.3},
               "EsController": {"a": 180.0, "K": 10000.0, "objective": "z2"},
               "PidController": {"kp": 3.66e-3, "ki": 2.936e-3, "kd": 2.0e-3}}
 
 
-@pytest.mark.parametrize("name", MODELS)
-def test_fmu_validates_and_documents_every_variable(fmu_dir, name):
-    path = fmu_dir / f"{name}.fmu"
+@pytest.fixture(scope="module", autouse=True)
+def _front():
+    if missing_reason("linux64") is not None:
+        pytest.skip(f"{missing_reason('linux64')}: the FMUs have no FMI front (checks and fmi2Error statuses)")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("name", ALL_MODELS)
+def test_fmu_validates_and_documents_every_variable(fmu_dirs, kind, name):
+    path = fmu_dirs[kind][name]
     assert validate_fmu(str(path)) == []
     description = read_model_description(str(path))
-    declared = {v.name: v for v in model_class(name).VARIABLES}
-    assert {v.name for v in description.modelVariables} == set(declared)
+    cls = model_class(name)
+    declared = {v.name: v for v in cls.VARIABLES}
+    derivatives = {f"der({s.name})": s for s in cls.STATES} if kind == "native" else {}
+    assert [v.name for v in description.modelVariables] == list(declared) + list(derivatives)
     for variable in description.modelVariables:
         assert variable.description, variable.name
-        assert variable.unit == declared[variable.name].unit, variable.name
-    assert {u.name for u in description.unitDefinitions} == {v.unit for v in declared.values() if v.unit}
+        unit = declared[variable.name].unit if variable.name in declared else derivatives[variable.name].derivative_unit
+        assert variable.unit == unit, variable.name
+        assert variable.valueReference == [v.name for v in description.modelVariables].index(variable.name)
     assert float(description.defaultExperiment.stepSize) == pytest.approx(2e-3)
+    cosim = description.coSimulation
+    assert not cosim.needsExecutionTool and cosim.canGetAndSetFMUstate and cosim.canSerializeFMUstate
+    assert (description.modelExchange is not None) == (kind == "native" and bool(cls.STATES))
 
 
+@pytest.mark.parametrize("kind", KINDS)
+def test_plant_outputs_depend_on_no_input_so_no_loop_closes_through_it(fmu_dirs, kind):
+    description = read_model_description(str(fmu_dirs[kind]["FlappingPlant"]))
+    inputs = {v for v in description.modelVariables if v.causality == "input"}
+    for output in description.outputs:
+        assert not set(output.dependencies) & inputs, output.variable.name
+    es = read_model_description(str(fmu_dirs[kind]["EsController"]))
+    J = next(o for o in es.outputs if o.variable.name == "J")
+    assert {v.name for v in J.dependencies} >= {"z", "w_dot", "J_in"}  # the controller does feed through
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_what_each_kind_carries(fmu_dirs, kind):
+    with zipfile.ZipFile(fmu_dirs[kind]["EsController"]) as archive:
+        names = set(archive.namelist())
+    assert "binaries/linux64/EsController.so" in names
+    if kind == "pythonfmu":  # only what is tested: linux64, pythonfmu's binary behind the front
+        assert not [n for n in names if n.startswith("binaries/win64")]
+        assert "binaries/linux64/EsController_pythonfmu.so" in names
+    else:
+        assert {"sources/front.c", "sources/native.c", "sources/EsController.c", "sources/model_interface.c"} <= names
+        assert ("binaries/win64/EsController.dll" in names) == (missing_reason("win64") is None)
+
+
+def test_fmu_files_are_ordinary_readable_files(fmu_dirs):
+    umask = os.umask(0)
+    os.umask(umask)
+    for kind in KINDS:
+        for path in fmu_dirs[kind].values():
+            assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask, path
+
+
+@pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("name", MODELS)
-def test_start_values_are_the_paper_case(fmu_dir, name):
-    starts = {v.name: v.start for v in read_model_description(str(fmu_dir / f"{name}.fmu")).modelVariables}
+def test_start_values_are_the_paper_case(fmu_dirs, kind, name):
+    starts = {v.name: v.start for v in read_model_description(str(fmu_dirs[kind][name])).modelVariables}
     for variable, value in PAPER_CASE[name].items():
         if isinstance(value, str):
             assert starts[variable] == value
@@ -45,12 +92,12 @@ def test_start_values_are_the_paper_case(fmu_dir, name):
             assert float(starts[variable]) == pytest.approx(value, rel=1e-15)
 
 
-@pytest.fixture
-def slave(fmu_dir):
+@pytest.fixture(params=KINDS)
+def slave(request, fmu_dirs):
     created = []
 
     def make(name, parameters=None):
-        instance = FmuSlave(fmu_dir / f"{name}.fmu", name.lower())
+        instance = FmuSlave(fmu_dirs[request.param][name], name.lower())
         created.append(instance)
         instance.instantiate(parameters or {}, 0.0, 1.0)
         return instance
@@ -101,19 +148,21 @@ def test_pid_controller_output(slave):
     assert tau_cos == pytest.approx(U / 1.37801e-7)
 
 
+@pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("name, parameters, message", [
-    ("FlappingPlant", {"f": -1.0}, "f = -1.0 Hz must be > 0"),
-    ("FlappingPlant", {"kd1": float("inf")}, "kd1 = inf is not finite"),
-    ("EsController", {"objective": "z3"}, "objective = 'z3' must be one of"),
-    ("PidController", {"I_F": 0.0}, "I_F = 0.0 kg.m2 must be > 0"),
+    ("FlappingPlant", {"f": -1.0}, "fmi2SetReal: f = -1 Hz must be > 0"),
+    ("FlappingPlant", {"kd1": float("inf")}, "fmi2SetReal: kd1 = inf is not finite"),
+    ("EsController", {"objective": "z3"}, "fmi2SetString: objective = 'z3' must be one of z2, wdot2, external"),
+    ("PidController", {"I_F": 0.0}, "fmi2SetReal: I_F = 0 kg.m2 must be > 0"),
+    ("GaussianNoise", {"seed": -3}, "fmi2SetInteger: seed = -3 must be >= 0"),
 ])
-def test_invalid_parameter_is_an_fmi_error_with_message(fmu_dir, name, parameters, message):
-    instance = FmuSlave(fmu_dir / f"{name}.fmu", "bad")
+def test_invalid_parameter_is_an_fmi_error_with_message(fmu_dirs, kind, name, parameters, message):
+    instance = FmuSlave(fmu_dirs[kind][name], "bad")
     try:
-        with pytest.raises(FmuCallError, match=message) as error:
+        with pytest.raises(FmuCallError) as error:
             instance.instantiate(parameters, 0.0, 1.0)
-        assert error.value.reason.startswith(f"{name} 'bad'")
-        assert error.value.status in ERROR_STATUSES
+        assert error.value.reason == f"{name} 'bad': {message}"  # both kinds word it alike
+        assert error.value.status == ERROR
     finally:
         instance.close()
 
@@ -122,7 +171,7 @@ def test_non_finite_input_is_rejected(slave):
     plant = slave("FlappingPlant")
     with pytest.raises(FmuCallError, match="tau_cos = nan is not finite") as error:
         plant.real_setter(["tau_cos"])([float("nan")])
-    assert error.value.status in ERROR_STATUSES
+    assert error.value.status == ERROR
 
 
 def test_non_finite_state_fails_the_step_and_names_the_time(slave):
@@ -132,14 +181,15 @@ def test_non_finite_state_fails_the_step_and_names_the_time(slave):
     with pytest.raises(FmuCallError, match=r"state became non-finite at t = 0\.00[0-9]+ s") as error:
         for k in range(100):
             step(k * 1e-3, 1e-3)
-    assert error.value.status in ERROR_STATUSES
+    assert error.value.status == ERROR
 
 
-def test_process_exits_cleanly_after_fmi_errors(fmu_dir):
+@pytest.mark.parametrize("kind", KINDS)
+def test_process_exits_cleanly_after_fmi_errors(fmu_dirs, kind):
     script = f"""
-from cosim.slave import FmuSlave, FmuCallError
+from hoverfmu.cosim.master.slave import FmuSlave, FmuCallError
 for params in ({{"f": -1.0}}, {{"kd1": float("nan")}}, {{}}):
-    s = FmuSlave(r"{fmu_dir / 'FlappingPlant.fmu'}", "p")
+    s = FmuSlave(r"{fmu_dirs[kind]['FlappingPlant']}", "p")
     try:
         s.instantiate(params, 0.0, 1.0)
         s.real_setter(["tau"])([1e300])

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cosim.functions import GaussianNoise, TransportDelay
+from hoverfmu.cosim.master.functions import GaussianNoise, TransportDelay
 
 
 def _run_block(spec, signal, step):
@@ -55,7 +55,7 @@ def test_noise_is_reproducible_and_seed_dependent():
 
 
 def test_master_delivers_the_delayed_measurement(fmu_dir):
-    from cosim import Scenario, run
+    from hoverfmu.cosim import Scenario, run
 
     result, _ = run(Scenario(t_end=0.5, delay=0.047), fmu_dir)
     t, z, sensed = result.column("time"), result.column("z"), result.column("sensed")
@@ -63,7 +63,7 @@ def test_master_delivers_the_delayed_measurement(fmu_dir):
 
 
 def test_master_noise_is_bit_identical_on_rerun(fmu_dir):
-    from cosim import Scenario, run
+    from hoverfmu.cosim import Scenario, run
 
     scenario = Scenario(t_end=0.4, noise_var=1e-4, seed=11)
     first, _ = run(scenario, fmu_dir)
@@ -74,13 +74,13 @@ def test_master_noise_is_bit_identical_on_rerun(fmu_dir):
 
 
 def test_squared_deviation_sensor():
-    from cosim.functions import SquaredDeviation
+    from hoverfmu.cosim.master.functions import SquaredDeviation
 
     assert list(_run_block(SquaredDeviation(1.0), np.array([1.0, 1.5, 0.0]), 1e-3)) == [0.0, 0.25, 1.0]
 
 
 def test_lift_objective_reaches_the_external_input(fmu_dir):
-    from cosim import Scenario, run
+    from hoverfmu.cosim import Scenario, run
 
     result, _ = run(Scenario(objective="lift", t_end=0.2), fmu_dir)
     expected = (result.column("lift_to_weight") - 1.0) ** 2

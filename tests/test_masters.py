@@ -26,13 +26,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cosim import Scenario, run
-from cosim.execution import simulate
-from cosim.scenario import build_system, resolve
-from cosim.slave import FmuSlave
-from cosim.ssp import export_ssp, fmu_system
-from cosim.traces import StoredTrace, paths
-from cosim.verify import compare, compare_signals
+from hoverfmu.cosim import Scenario, run
+from hoverfmu.cosim.master.execution import simulate
+from hoverfmu.cosim.master.slave import FmuSlave
+from hoverfmu.cosim.hover.ssp import export_ssp, fmu_system
+from hoverfmu.cosim.verification.traces import StoredTrace, paths
+from hoverfmu.cosim.verification.verify import compare, compare_signals
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
@@ -187,7 +186,7 @@ def test_exported_archive_holds_the_system_and_every_parameter(all_fmus, tmp_pat
                      "resources/TransportDelay.fmu", "resources/GaussianNoise.fmu"}
     assert 'stopTime="2.0"' in ssd and 'baseStepSize="0.002"' in ssd
     bound = ssp_parameters(archive)
-    plant, controller = resolve(scenario)
+    plant, controller = dict(scenario.setup.plant), dict(scenario.setup.controller)
     expected = {"plant": plant, "controller": controller, "delay": {"delay": 0.047},
                 "noise": {"variance": 1e-6, "seed": 4}}
     assert set(bound) == set(expected)
@@ -201,7 +200,7 @@ def test_exported_archive_holds_the_system_and_every_parameter(all_fmus, tmp_pat
 def test_exported_system_means_what_the_master_simulates(all_fmus):
     """The blocks as FMU components give the same numbers as the master's own blocks."""
     scenario = Scenario(t_end=1.0, delay=0.047, noise_var=1e-6, seed=4)
-    with_blocks = simulate(build_system(scenario), all_fmus, scenario.step, scenario.t_end)
+    with_blocks = simulate(scenario.setup.system, all_fmus, scenario.step, scenario.t_end)
     with_fmus = simulate(fmu_system(scenario), all_fmus, scenario.step, scenario.t_end)
     for column in ("z", "sensed", "tau_hat"):
         # equal up to rounding: the block FMU's clock is current time + step, one rounding from k*h

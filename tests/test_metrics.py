@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cosim.metrics import flap_amplitude, step_metrics
+from hoverfmu.cosim.hover.metrics import flap_amplitude, step_metrics
 
 
 def test_step_metrics_of_a_second_order_response():
@@ -27,7 +27,7 @@ def test_flap_amplitude_of_a_drifting_sine():
 
 
 def test_cycle_mean_removes_the_flapping_ripple():
-    from cosim.metrics import cycle_mean
+    from hoverfmu.cosim.hover.metrics import cycle_mean
 
     f = 26.3
     t = np.arange(0, 1, 1e-4)

@@ -1,11 +1,11 @@
 """The FMUs in a native FMI host: a plain C program without Python (tests/native_host/host.c).
 
-pythonfmu's Linux binary does not link libpython; the status shim in front
-of it loads the libpython recorded at build time (RTLD_GLOBAL) and sets
-PYTHONHOME when the process has no Python (fmus/shim/status_shim.c,
-prepare_python).  The host loads each FMU with dlopen(RTLD_LOCAL) and runs
-in an environment without LD_PRELOAD, PYTHONPATH or PYTHONHOME, as a
-Modelica or Simulink-style tool would.
+The host loads each FMU with dlopen(RTLD_LOCAL) and runs in an environment
+without LD_PRELOAD, PYTHONPATH or PYTHONHOME, as a Modelica or Simulink-style
+tool would.  The native kind needs nothing more.  The pythonfmu kind's binary
+does not link libpython; its front loads the libpython recorded at build time
+(RTLD_GLOBAL) and sets PYTHONHOME when the process has no Python
+(fmus/c/python_loader.c).
 """
 
 import os
@@ -17,9 +17,11 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cosim import Scenario, run
-from cosim.verify import compare_signals
-from fmus.shim import PYTHON_CONFIG, fmi_headers, find_c_compiler, python_config
+from hoverfmu.cosim import Scenario, run
+from hoverfmu.cosim.verification.verify import compare_signals
+from hoverfmu.fmus.compiler import fmi_headers, find_compiler
+from hoverfmu.fmus.interface_c import PYTHON_RECORD as PYTHON_CONFIG
+from hoverfmu.fmus.python_host import python_record as python_config
 
 HOST_SOURCE = Path(__file__).resolve().parent / "native_host" / "host.c"
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}  # no LD_PRELOAD, PYTHONPATH, PYTHONHOME
@@ -27,11 +29,9 @@ CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}  # no LD_PRELOAD, PYTHO
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
-    compiler, headers = find_c_compiler(), fmi_headers()
+    compiler, headers = find_compiler(), fmi_headers()
     if compiler is None or headers is None:
         pytest.skip("no C compiler or FMI headers: the native host cannot be built")
-    if python_config() is None:
-        pytest.skip("this Python has no shared libpython: its FMUs need a Python host")
     target = tmp_path_factory.mktemp("host") / "host"
     result = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{headers}",
                              "-o", str(target), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
@@ -56,8 +56,16 @@ def host_arguments(plant_dir, es_dir, step, n_steps):
 
 @pytest.fixture
 def extracted(fmu_dir, tmp_path):
+    if python_config() is None:
+        pytest.skip("this Python has no shared libpython: its pythonfmu FMUs need a Python host")
     return (extract(fmu_dir / "FlappingPlant.fmu", tmp_path / "plant"),
             extract(fmu_dir / "EsController.fmu", tmp_path / "es"))
+
+
+@pytest.fixture
+def native_extracted(native_fmu_dir, tmp_path):
+    return (extract(native_fmu_dir / "FlappingPlant.fmu", tmp_path / "native_plant"),
+            extract(native_fmu_dir / "EsController.fmu", tmp_path / "native_es"))
 
 
 def run_host(host, extracted, step, n_steps, env=CLEAN_ENV):
@@ -76,6 +84,30 @@ def test_hawkmoth_loop_in_a_c_host_matches_our_master(host, extracted, fmu_dir):
     assert all(c.passed for c in checks), checks
     # the same exchange order and the same FMUs: in fact the same numbers
     assert np.max(np.abs(z - ours.column("z"))) <= 1e-12
+
+
+def test_native_fmus_in_a_c_host_match_our_master_without_python(host, native_extracted, native_fmu_dir):
+    scenario = Scenario(t_end=10.0, native=True)
+    env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "HOVERFMU_LIBPYTHON": "/nonexistent/libpython.so"}
+    result = run_host(host, native_extracted, scenario.step, 5000, env=env)
+    assert result.returncode == 0, result.stderr
+    t, z, w = np.loadtxt(result.stdout.splitlines(), unpack=True)
+    ours, _ = run(scenario, native_fmu_dir)
+    assert np.max(np.abs(z - ours.column("z"))) <= 1e-12  # the same FMUs in the same exchange order
+
+
+def test_native_binaries_link_no_python(native_fmu_dir, tmp_path):
+    """ldd and nm -D of every native linux64 binary: libc and libm only, no Python symbol."""
+    for fmu in native_fmu_dir.glob("*.fmu"):
+        folder = extract(fmu, tmp_path / fmu.stem)
+        binary = folder / "binaries" / "linux64" / f"{fmu.stem}.so"
+        needed = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
+        libraries = {line.split()[0] for line in needed.splitlines() if "=>" in line}
+        assert libraries <= {"libc.so.6", "libm.so.6"}, (fmu.stem, libraries)
+        symbols = subprocess.run(["nm", "-D", str(binary)], capture_output=True, text=True).stdout
+        assert "Py" not in symbols and "python" not in symbols.lower(), fmu.stem
+        exported = {line.split()[-1] for line in symbols.splitlines() if " T " in line}
+        assert all(name.startswith("fmi2") for name in exported), exported - {n for n in exported if n.startswith("fmi2")}
 
 
 def test_without_the_python_record_instantiate_fails_with_a_message(host, extracted):
@@ -115,7 +147,7 @@ def test_another_installation_of_the_same_version_serves(host, extracted):
 
 
 def test_built_fmus_record_the_building_python(fmu_dir):
-    if find_c_compiler() is None or python_config() is None:
+    if find_compiler() is None or python_config() is None:
         pytest.skip("no C compiler or no shared libpython: nothing is recorded")
     with zipfile.ZipFile(fmu_dir / "FlappingPlant.fmu") as archive:
         record = dict(line.split("=", 1) for line in archive.read(PYTHON_CONFIG).decode().splitlines()
@@ -124,8 +156,9 @@ def test_built_fmus_record_the_building_python(fmu_dir):
     assert (Path(record["home"]) / record["stdlib"] / "os.py").is_file()
 
 
-def build_blocks_in_child(out, env):
-    code = "import sys; from fmus.build import build_all; build_all(sys.argv[1], ('TransportDelay',))"
+def build_blocks_in_child(out, env, kind="pythonfmu"):
+    code = ("import sys; from hoverfmu.fmus.build import build_all; "
+            f"build_all(sys.argv[1], ('TransportDelay',), {kind!r})")
     import sys
 
     return subprocess.run([sys.executable, "-c", code, str(out)], env=env, capture_output=True, text=True,
@@ -140,10 +173,17 @@ def test_without_a_c_compiler_the_build_says_its_fmus_need_a_python_host(tmp_pat
     assert "no C compiler" in result.stdout and "need a Python host" in result.stdout
     with zipfile.ZipFile(tmp_path / "out" / "TransportDelay.fmu") as archive:
         assert PYTHON_CONFIG not in archive.namelist()  # pythonfmu's binary alone
+        assert archive.read("binaries/linux64/TransportDelay.so")[:4] == b"\x7fELF"
+    result = build_blocks_in_child(tmp_path / "native", env, "native")
+    assert result.returncode == 0, result.stderr
+    assert "carry no binaries/linux64" in result.stdout
+    with zipfile.ZipFile(tmp_path / "native" / "TransportDelay.fmu") as archive:  # a source FMU
+        assert "sources/front.c" in archive.namelist()
+        assert not [n for n in archive.namelist() if n.startswith("binaries/")]
 
 
 def test_without_a_shared_libpython_nothing_is_recorded(monkeypatch):
-    import fmus.shim
+    import hoverfmu.fmus.python_host
 
-    monkeypatch.setattr(fmus.shim, "libpython_path", lambda: None)
-    assert fmus.shim.python_config() is None
+    monkeypatch.setattr(hoverfmu.fmus.python_host, "libpython_path", lambda: None)
+    assert hoverfmu.fmus.python_host.python_record() is None

@@ -5,7 +5,7 @@ from math import cos, pi, sin, sqrt
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from fmus.common import physics
+from hoverfmu.fmus.common import physics
 
 # hawkmoth, authors' code values
 KD1, KL, KD2, KD3 = 0.0353739, 0.000621676, 0.33915, 16.5766
@@ -41,23 +41,72 @@ def test_lift_to_weight_at_trim():
     assert mean == pytest.approx(1.0, rel=1e-12)
 
 
-def test_es_harmonics_describe_the_exact_actuation():
-    t0, h, tau_hat, J, K, a, omega = 0.3, 0.002, 12.0, 0.004, 1e4, 180.0, 2 * pi * 26.3
-    bias, s_amp, c_amp = physics.es_harmonics(t0, tau_hat, J, K, a, omega)
-    for s in (t0, t0 + h / 3, t0 + h):
-        exact = physics.es_torque(s, physics.es_tau_hat_step(t0, s - t0, tau_hat, J, K, a, omega), a, omega)
-        assert bias + s_amp * sin(omega * s) + c_amp * cos(omega * s) == pytest.approx(exact, rel=1e-12)
+ES = dict(K=1e4, a=180.0, omega=2 * pi * 26.3)
 
 
-def test_tau_hat_step_is_the_integral_of_its_rate():
-    t0, h, J, K, a, omega = 1.1, 0.004, 0.01, 1e4, 180.0, 2 * pi * 26.3
-    integral = quad(lambda t: physics.es_tau_hat_rate(t, J, K, a, omega), t0, t0 + h, epsabs=1e-13)[0]
-    assert physics.es_tau_hat_step(t0, h, 5.0, J, K, a, omega) - 5.0 == pytest.approx(integral, rel=1e-10)
+def _actuation_at(s, actuation, omega):
+    bias, s_amp, c_amp = actuation
+    return bias + s_amp * sin(omega * s) + c_amp * cos(omega * s)
+
+
+def test_es_step_without_filters_is_the_exact_integral_with_j_held():
+    t0, h, tau_hat, J = 0.3, 0.002, 12.0, 0.004
+    (tau_end, eta, xi), actuation = physics.es_step(t0, h, tau_hat, 0.0, 0.0, J, **ES)
+    rate = lambda t: physics.es_rates(t, J, 0.0, 0.0, 0.0, **ES)[0]  # noqa: E731
+    assert tau_end - tau_hat == pytest.approx(quad(rate, t0, t0 + h, epsabs=1e-13)[0], rel=1e-10)
+    assert (eta, xi) == (0.0, 0.0)
+    for s in (t0, t0 + h / 3, t0 + h):  # the harmonic outputs are the actuation over the whole step
+        (tau_s, _, _), _ = physics.es_step(t0, s - t0, tau_hat, 0.0, 0.0, J, **ES)
+        exact = physics.es_actuation(s, tau_s, ES["a"], ES["omega"])
+        assert _actuation_at(s, actuation, ES["omega"]) == pytest.approx(exact, rel=1e-12)
+
+
+def _filters_ode(t0, h, state, J, held, omega_h, omega_l, phase):
+    """The controller's ODEs with J held and J - eta held at ``held``, by DOP853."""
+    def rhs(t, y):
+        demodulated = held * ES["a"] * ES["omega"] * cos(ES["omega"] * t + phase)
+        return [ES["K"] * y[2], omega_h * (J - y[1]), omega_l * (demodulated - y[2])]
+    return solve_ivp(rhs, (t0, t0 + h), state, method="DOP853", rtol=1e-13, atol=1e-13, dense_output=True)
+
+
+def test_es_step_with_washout_low_pass_and_phase_is_exact_for_its_held_signal():
+    from math import exp
+
+    t0, h, state, J = 0.7, 0.004, (3.0, 0.001, 0.5), 0.003
+    omega_h, omega_l, phase = 20.0, 300.0, 0.4
+    (tau_end, eta_end, xi_end), actuation = physics.es_step(t0, h, *state, J, **ES, omega_h=omega_h,
+                                                            omega_l=omega_l, phase=phase)
+    held = (J - state[1]) * exp(-0.5 * omega_h * h)
+    ode = _filters_ode(t0, h, state, J, held, omega_h, omega_l, phase)
+    assert [tau_end, eta_end, xi_end] == pytest.approx(list(ode.y[:, -1]), rel=1e-9, abs=1e-12)
+    # at mid-step the one part that is not a sum of sin and cos sits at its own value: exact there
+    mid = t0 + h / 2
+    exact = physics.es_actuation(mid, ode.sol(mid)[0], ES["a"], ES["omega"])
+    assert _actuation_at(mid, actuation, ES["omega"]) == pytest.approx(exact, rel=1e-9)
+
+
+def test_es_step_converges_to_the_filtered_loop_at_second_order():
+    """Many short steps against the ODE where eta is not held: the error falls as h^2."""
+    omega_h, omega_l, phase, J = 40.0, 200.0, 0.3, 0.002
+
+    def stepped(h, t_end=0.2):
+        states, t = (1.0, 0.0, 0.0), 0.0
+        for _ in range(round(t_end / h)):
+            states, _ = physics.es_step(t, h, *states, J, **ES, omega_h=omega_h, omega_l=omega_l, phase=phase)
+            t += h
+        return states[0]
+
+    def rhs(t, y):
+        rates = physics.es_rates(t, J, *y, **ES, omega_h=omega_h, omega_l=omega_l, phase=phase)
+        return list(rates)
+    exact = solve_ivp(rhs, (0, 0.2), [1.0, 0.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-13).y[0, -1]
+    errors = [abs(stepped(h) - exact) for h in (4e-3, 2e-3)]
+    assert 3.0 < errors[0] / errors[1] < 5.0
 
 
 def test_pid_law():
     assert physics.pid_amplitude(0.1, 0.5, -0.2, 2.0, 3.0, 4.0, 0.01) == pytest.approx(0.01 + 0.2 + 1.5 - 0.8)
-    assert physics.pid_torque(0.0, 2e-3, 1e-7, 1.0) == pytest.approx(2e4)
+    assert physics.pid_actuation(0.0, 2e-3, 1e-7, 1.0) == pytest.approx(2e4)
 
 
 def _scipy_plant(state, t, h, actuation, coefficients):

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from cosim import reproduce
-from cosim.reproduce import Report, amplitude_step, difference, section_wdot2, sequential_runner
+from hoverfmu.cosim.studies import reproduce
+from hoverfmu.cosim.studies.reproduce import Report, amplitude_step, difference, section_wdot2, sequential_runner
 
 
 def test_amplitude_step_gives_40_samples_per_cycle():

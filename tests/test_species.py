@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from fmus.common.species import SPECIES, species_parameters, table_ii
+from hoverfmu.fmus.common.species import SPECIES, species_parameters, table_ii
 
 
 def _table(source, label):

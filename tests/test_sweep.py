@@ -14,11 +14,11 @@ import cloudpickle
 import psutil
 import pytest
 
-from cosim import Scenario, run
-from cosim.cli import main
-from cosim.dask_runner import content_hash, read_fmus, worker_fmu_dir
-from cosim.results import read_trace
-from cosim.sweep import ResultStore, SweepError, execute_sweep, load_sweep, run_id, run_task
+from hoverfmu.cosim import Scenario, run
+from hoverfmu.cosim.cli import main
+from hoverfmu.cosim.studies.dask_runner import content_hash, read_fmus, worker_fmu_dir
+from hoverfmu.cosim.hover.results import read_trace
+from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, run_id, run_task
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the instrumented tasks below run on workers
 
@@ -90,7 +90,7 @@ def test_duplicate_grid_points_collapse_and_ids_are_stable(tmp_path):
     assert run_id(Scenario(seed=1)) != run_id(Scenario(seed=2))
     # pinned: a change of the identity (also a new Scenario field) makes every existing store rerun from
     # scratch; update the value when that is intended
-    assert run_id(Scenario()) == "a1f211ed3351a573"
+    assert run_id(Scenario()) == "88a8d5c11b848b59"
 
 
 BAD_SWEEPS = {
@@ -131,7 +131,7 @@ def test_bad_sweep_arguments(tmp_path, capsys, arguments):
 
 
 def test_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch, fmu_dir):
-    monkeypatch.setattr("cosim.dask_runner.CONNECT_TIMEOUT_S", 1)
+    monkeypatch.setattr("hoverfmu.cosim.studies.dask_runner.CONNECT_TIMEOUT_S", 1)
     out = tmp_path / "out"
     code = main(["sweep", str(write(tmp_path / "s.toml", SWEEP)), "--scheduler", "tcp://127.0.0.1:9",
                  "--fmu-dir", str(fmu_dir), "--out", str(out)])
@@ -268,7 +268,7 @@ def test_cli_sweep_prints_a_summary_and_exits_1_on_a_diverged_run(tmp_path, caps
 # --- killed mid-sweep --------------------------------------------------------------------------------
 
 def _start_sweep(sweep, out, fmu_dir):
-    return subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "--workers", "2",
+    return subprocess.Popen([sys.executable, "-m", "hoverfmu.cosim.cli", "sweep", str(sweep), "--workers", "2",
                              "--fmu-dir", str(fmu_dir), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
@@ -315,7 +315,7 @@ def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir
     assert 2 <= done < total, "the kill came too late to test anything"
     _assert_store_is_whole(out, total)
 
-    rerun = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "--workers", "2",
+    rerun = subprocess.run([sys.executable, "-m", "hoverfmu.cosim.cli", "sweep", str(sweep), "--workers", "2",
                             "--fmu-dir", str(fmu_dir), "--out", str(out)], capture_output=True, text=True,
                            timeout=300)
     assert rerun.returncode == 0, rerun.stderr
@@ -368,7 +368,7 @@ def test_sweep_on_an_existing_cluster_whose_worker_has_no_fmus(tmp_path, fmu_dir
 def test_fmu_plugin_writes_the_files_once_and_refuses_another_runtime(tmp_path):
     from types import SimpleNamespace
 
-    from cosim.dask_runner import FmuPlugin
+    from hoverfmu.cosim.studies.dask_runner import FmuPlugin
 
     files = {"A.fmu": b"one", "B.fmu": b"two"}
     plugin = FmuPlugin(files)

@@ -5,9 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from cosim import paper, run
-from cosim.cli import main
-from cosim.tuning import PidCost, failure_cost, pid_scenario, tune_pid
+from hoverfmu.cosim import run
+from hoverfmu.cosim.hover import paper
+from hoverfmu.cosim.cli import main
+from hoverfmu.cosim.studies.tuning import PidCost, failure_cost, pid_scenario, tune_pid
 
 TINY = dict(species="hawkmoth", w0=0.2, t_end=1.0, step=2e-3, popsize=4, maxiter=2, check_t_end=1.0)
 

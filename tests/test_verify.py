@@ -12,10 +12,10 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim import Scenario
-from cosim.cli import main
-from cosim.results import read_trace, write_trace
-from cosim.traces import TRACES_DIR, paths, write
+from hoverfmu.cosim import Scenario
+from hoverfmu.cosim.cli import main
+from hoverfmu.cosim.hover.results import read_trace, write_trace
+from hoverfmu.cosim.verification.traces import TRACES_DIR, paths, write
 
 SHORT = "hawkmoth_es_1s"
 
@@ -123,8 +123,8 @@ def test_export_ssp_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argum
 
 
 def test_verify_table_numbers_are_the_checks(short_traces, fmu_dir):
-    """The table prints error/tolerance per metric as computed by cosim.verify."""
-    from cosim.verify import table, verify
+    """The table prints error/tolerance per metric as computed by hoverfmu.cosim.verification.verify."""
+    from hoverfmu.cosim.verification.verify import table, verify
 
     results = verify([SHORT], 2e-3, short_traces, fmu_dir)
     text = table(results, 2e-3)

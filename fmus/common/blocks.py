@@ -17,6 +17,10 @@ from random import Random
 
 # --- transport delay ----------------------------------------------------------
 
+MAX_DELAY_SAMPLES = 1_000_000
+"""Most samples a delay may hold (16 MB in C): a longer history, delay / step beyond this, is refused."""
+
+
 def delayed_value(samples, t, u, delay):
     """u(t - delay) from the stored samples and the current value u = u(t).
 
@@ -61,8 +65,9 @@ class NormalSequence:
     Box-Muller on ``random.Random(seed).random()``: the uniform sequence of a
     seeded Mersenne Twister is the part of the ``random`` module that Python
     guarantees not to change between versions (``gauss`` is not), so a seed
-    gives the same noise on every Python 3.  The state is (seed, count):
-    :meth:`seek` regenerates it, which is what restoring an FMU state needs.
+    gives the same noise on every Python 3.  :meth:`snapshot` and
+    :meth:`restore` save and rebuild the whole state in constant time (an FMU
+    state); :meth:`seek` regenerates it from the seed.
     """
 
     def __init__(self, seed, count=0):
@@ -86,6 +91,22 @@ class NormalSequence:
         self.count += 1
         self.value = self._draw()
         return self.value
+
+    def snapshot(self):
+        """The state as plain data (JSON): generator words and position, pending draw, count, value."""
+        version, words, gauss_next = self._rng.getstate()
+        return {"words": list(words), "pair": list(self._pair), "count": self.count, "value": self.value}
+
+    @classmethod
+    def restore(cls, seed, snapshot):
+        """The sequence of ``seed`` in the state ``snapshot`` (from :meth:`snapshot`)."""
+        sequence = cls.__new__(cls)
+        sequence.seed = int(seed)
+        sequence._rng = Random()
+        sequence._rng.setstate((3, tuple(snapshot["words"]), None))
+        sequence._pair = tuple(snapshot["pair"])
+        sequence.count, sequence.value = snapshot["count"], snapshot["value"]
+        return sequence
 
     def seek(self, count):
         """Position the sequence at sample ``count`` (>= 0), regenerating if it lies behind."""

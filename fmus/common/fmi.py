@@ -1,115 +1,81 @@
-"""FMI plumbing shared by every hoverfmu FMU (registration, validation, status).
+"""The Python side of a pythonfmu-kind FMU: registration from the variable table, checks, state.
 
-An FMU model file declares its variables once, as a tuple of :class:`Var`, and
-implements only the physics (:meth:`HoverSlave.step` and
-:meth:`HoverSlave.update_outputs`).  This module turns that table into
-pythonfmu registrations, checks every value that crosses the FMI boundary,
-keeps the FMU state complete for ``fmi2Get/SetFMUstate`` and reports errors.
+A model file declares ``VARIABLES`` (``fmus/common/variables.py``) and
+implements only its physics (:meth:`HoverSlave.initialize`,
+:meth:`HoverSlave.step`, :meth:`HoverSlave.update_outputs`).
 
-Error reporting
-    A Python exception must never reach pythonfmu 0.7: its binary answers it
-    with ``fmi2Fatal`` and releases the Python model, after which the
-    ``fmi2FreeInstance`` that the FMI standard still allows would crash the
-    importing process.  So every check here logs a one-line message with
-    status ``fmi2Error`` and returns normally: a rejected ``fmi2SetReal``
-    keeps the old value, a failed initialization or a non-finite state makes
-    every following ``fmi2DoStep`` return ``fmi2Discard``, and the instance
-    stays valid for ``fmi2Terminate``/``fmi2FreeInstance``.  The status
-    shim that ``fmus.build`` links in front of pythonfmu's binary turns a call
-    that logged an error into an ``fmi2Error`` return; without it the
-    importer sees the logged error (with logging on) and the Discard.
+In a built FMU the C front (``fmus/c/``) stands in front of pythonfmu's
+binary: it enforces the FMI 2.0 state machine and checks every argument,
+so the calls that reach this class are valid ones.  The checks here are the
+second line, for a copy of the FMU built without a C compiler:
+
+A Python exception must never reach pythonfmu 0.7: its binary answers with
+fmi2Fatal and releases the Python model.  So every check logs a one-line
+message with status fmi2Error and returns normally: a rejected value keeps
+the old one, a failed step makes every later fmi2DoStep fail, and the
+instance stays valid for fmi2Terminate/fmi2FreeInstance.  The front turns a
+call that logged an error into an fmi2Error return.
 """
 
+import ctypes
+import sys
 from copy import deepcopy
 from math import isfinite
-from typing import NamedTuple
+from pathlib import Path
 
-from pythonfmu import (Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability,
-                       Integer, Real, String)
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
-
-UNITS = {
-    # name: exponents of the SI base units (FMI 2.0 BaseUnit attributes)
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "m2": {"m": 2},
-    "s": {"s": 1},
-    "Hz": {"s": -1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "1/rad": {"rad": -1},
-    "m/rad2": {"m": 1, "rad": -2},
-    "1/m": {"m": -1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N/s": {"kg": 1, "m": 1, "s": -3},
-    "N.s": {"kg": 1, "m": 1, "s": -1},
-    "m.s": {"m": 1, "s": 1},
-}
-
-
-class Var(NamedTuple):
-    """One FMI variable: declared once, used for registration, docs and checks.
-
-    ``causality`` is ``"parameter"``, ``"input"`` or ``"output"``; the Python
-    type of ``start`` selects the FMI type (float: Real, bool: Boolean,
-    int: Integer, str: String).  ``unit`` must be a key of :data:`UNITS` or None.
-    """
-
-    name: str
-    causality: str
-    start: object
-    unit: str | None
-    description: str
+from .._pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Status,
+                          Fmi2Variability, Integer, Real, String)
+from .variables import Var, fmi_type, value_error  # noqa: F401  (Var: what model files import)
 
 
 class FmuError(Exception):
     """A model error: logged as fmi2Error by :class:`HoverSlave`, never passed to pythonfmu."""
 
 
-_FMI_TYPES = {bool: Boolean, int: Integer, float: Real, str: String}
+_FMI_CLASSES = {"Boolean": Boolean, "Integer": Integer, "Real": Real, "String": String}
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
-              "output": Fmi2Causality.output}
+              "output": Fmi2Causality.output, "local": Fmi2Causality.local}
 
 
 def _register(slave, var):
-    kind = _FMI_TYPES[type(var.start)]
+    kind = fmi_type(var)
     if var.causality == "parameter":
         extra = dict(variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact)
     else:
-        extra = dict(variability=Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete)
-    slave.register_variable(kind(var.name, causality=_CAUSALITY[var.causality],
-                                 description=var.description, **extra))
+        extra = dict(variability=Fmi2Variability.continuous if kind == "Real" else Fmi2Variability.discrete)
+    slave.register_variable(_FMI_CLASSES[kind](var.name, causality=_CAUSALITY[var.causality],
+                                               description=var.description, **extra))
 
 
 class HoverSlave(Fmi2Slave):
-    """Base class of the hoverfmu FMUs.
+    """Base class of the hoverfmu models (pythonfmu kind).
 
-    Subclasses set :attr:`VARIABLES`, list their internal (non-FMI) state
-    attributes in :attr:`INTERNAL_STATE`, and implement :meth:`validate`,
+    Subclasses set :attr:`VARIABLES` (and :attr:`STATES` for the Model
+    Exchange interface of the native kind), list their internal (non-FMI)
+    state attributes in :attr:`INTERNAL_STATE`, and implement
     :meth:`initialize`, :meth:`step`, :meth:`update_outputs` and
     :meth:`state_values`.
     """
 
     VARIABLES: tuple = ()
+    STATES: tuple = ()
     INTERNAL_STATE: tuple = ()
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=2e-3)
+    DEFAULT_STEP = 2e-3
+    """DefaultExperiment stepSize of the FMU, s."""
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=DEFAULT_STEP)
     author = "hoverfmu"
     license = "MIT"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.description = (self.__class__.__doc__ or "").strip().splitlines()[0]
-        self._names = {}
+        _give_back_loader_reference(self.resources)
+        self.description = description_of(type(self))
+        self._vars_by_vr = {}
         for var in self.VARIABLES:
             setattr(self, var.name, var.start)
             _register(self, var)
-        for vr, var in self.vars.items():
-            self._names[vr] = var.name
+        for vr, registered in self.vars.items():
+            self._vars_by_vr[vr] = next(v for v in self.VARIABLES if v.name == registered.name)
         for name in self.INTERNAL_STATE:
             setattr(self, name, None)  # set by initialize(); None keeps an early state save valid
         self.time = 0.0
@@ -136,16 +102,28 @@ class HoverSlave(Fmi2Slave):
         self.log(message, Fmi2Status.error)
         return message
 
-    def set_real(self, vrs, values):
-        try:
-            for vr, value in zip(vrs, values):
-                self.require(isfinite(value), f"{self._names.get(vr, vr)} = {value!r} is not finite")
-        except FmuError as error:
-            self._report(error)  # the old values stay
-            return
-        super().set_real(vrs, values)
-        if self.initialized:
+    def _checked_set(self, setter, vrs, values):
+        """Set all values or, if one is invalid, none (the old values stay)."""
+        for vr, value in zip(vrs, values):
+            why = value_error(self._vars_by_vr[vr], value)
+            if why is not None:
+                self._report(why)
+                return
+        setter(vrs, values)
+        if self.initialized and not self.error:
             self._guarded(self.update_outputs)
+
+    def set_real(self, vrs, values):
+        self._checked_set(super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._checked_set(super().set_integer, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._checked_set(super().set_string, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._checked_set(super().set_boolean, vrs, values)
 
     def _guarded(self, function, *args):
         """Run a model function; on any error log it, stop the instance and return False."""
@@ -169,10 +147,10 @@ class HoverSlave(Fmi2Slave):
 
     def _initialize_checked(self):
         for var in self.VARIABLES:
-            value = getattr(self, var.name)
-            if isinstance(value, float):
-                self.require_finite(**{var.name: value})
-        self.validate()
+            if var.causality in ("parameter", "input"):
+                why = value_error(var, getattr(self, var.name))
+                if why is not None:
+                    self.fail(why)
         self.initialize()
 
     def do_step(self, current_time, step_size):
@@ -196,19 +174,21 @@ class HoverSlave(Fmi2Slave):
     # pythonfmu serializes the state as JSON.  It is copied both ways, so a
     # saved state is never changed by stepping on, and can be restored twice.
     def _get_fmu_state(self):
+        self.before_save()
         state = super()._get_fmu_state()
         for name in ("time", "initialized", "error") + self.INTERNAL_STATE:
             state[name] = deepcopy(getattr(self, name))
         return state
 
     def _set_fmu_state(self, state):
+        expected = {v.name for v in self.VARIABLES} | {"time", "initialized", "error", *self.INTERNAL_STATE}
+        if not isinstance(state, dict) or set(state) != expected:
+            self._report("fmi2SetFMUstate: not a state of this model")
+            return
         super()._set_fmu_state(deepcopy(state))
-        self.restored()
+        self._guarded(self.restored)
 
     # --- to be implemented by each model ----------------------------------
-    def validate(self):
-        """Check the parameters; call :meth:`fail` on an invalid one."""
-
     def initialize(self):
         """Set the internal state from the parameters (end of initialization)."""
 
@@ -222,5 +202,25 @@ class HoverSlave(Fmi2Slave):
         """The continuous state, checked for finiteness after every step."""
         return ()
 
+    def before_save(self):
+        """Bring the internal state up to date before fmi2GetFMUstate copies it."""
+
     def restored(self):
         """Rebuild anything derived from the internal state after fmi2SetFMUstate."""
+
+
+def _give_back_loader_reference(resources):
+    """Return the reference to the loader module's globals that pythonfmu 0.7 took (see the loader, built by
+    fmus/build.py).  Runs once per construction: once per fmi2Instantiate, and once per fmi2Reset, where it
+    only keeps a module alive that lives as long as the process anyway."""
+    if not resources:
+        return
+    record = Path(resources) / "slavemodule.txt"
+    module = sys.modules.get(record.read_text().strip()) if record.is_file() else None
+    if module is not None:
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(vars(module)))
+
+
+def description_of(model_class):
+    """The first line of a model class's docstring: its FMU description."""
+    return (model_class.__doc__ or "").strip().splitlines()[0]

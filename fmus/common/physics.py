@@ -1,7 +1,7 @@
 """The equations of hoverfmu, in one place.
 
 Every simulator in the package (the three FMUs and the monolithic reference
-solver in ``cosim.reference_solver``) evaluates these functions; nothing else
+solver in ``hoverfmu.cosim.hover.reference_solver``) evaluates these functions; nothing else
 writes the model down again.  Pure Python (``math`` only) so that an FMU needs
 no third-party package at run time.
 
@@ -12,7 +12,7 @@ Model (2-DOF vertical hover, Hassan & Taha 2017/2018, as used by the paper)::
     w'       = g - kd1*|phi_dot|*w - kL*phi_dot**2
     phi_dot' = -kd3*w*phi_dot - kd2*|phi_dot|*phi_dot + tau
 
-Conventions (see ``shared/reference-notes.md`` section 1 and the README):
+Conventions (see docs/conventions.md):
 
 * ``tau`` is the flapping input already divided by the wing inertia I_F, i.e.
   an angular acceleration in rad/s^2.  This is how the authors' simulation
@@ -23,10 +23,14 @@ Conventions (see ``shared/reference-notes.md`` section 1 and the README):
   (paper section IV) by passing ``smooth_n > 0``; ``smooth_n = 0`` is exact.
 """
 
-from math import atan, ceil, cos, isfinite, pi, sin, sqrt
+from math import atan, ceil, cos, exp, expm1, isfinite, pi, sin, sqrt
 
 G = 9.81
 """Gravitational acceleration used by the authors' code, m/s^2."""
+
+MAX_SUBSTEPS = 1_000_000
+"""Most RK4 substeps one communication step may take: a step that needs more is
+refused, so that no call runs for minutes (1e6 substeps are about 2 s of C, 10 s of Python)."""
 
 TWO_OVER_PI = 2.0 / pi
 
@@ -88,8 +92,17 @@ def lift_to_weight(phi_dot, kL, g=G):
 
 
 def harmonic_input(t, tau, bias, amp_sin, amp_cos, omega):
-    """Actuation tau + bias + amp_sin*sin(omega*t) + amp_cos*cos(omega*t), rad/s^2."""
+    """Actuation tau + bias + amp_sin*sin(omega*t) + amp_cos*cos(omega*t), rad/s^2.
+
+    The plant's total input, over a co-simulation step (the harmonic wiring) and,
+    in Model Exchange, at the instant t.
+    """
     return tau + bias + amp_sin * sin(omega * t) + amp_cos * cos(omega * t)
+
+
+def substep_count(h, max_substep):
+    """Number of equal RK4 substeps of at most ``max_substep`` that cover a step ``h`` (both in s)."""
+    return max(1, ceil(h / max_substep - 1e-9))
 
 
 def integrate_plant(state, t, h, actuation, coefficients, max_substep, g=G, smooth_n=0.0):
@@ -126,7 +139,7 @@ def integrate_plant(state, t, h, actuation, coefficients, max_substep, g=G, smoo
     kd1, kL, kd2, kd3 = coefficients
     tau, bias, s_amp, c_amp, omega = actuation
     offset = tau + bias
-    n = max(1, ceil(h / max_substep - 1e-9))
+    n = substep_count(h, max_substep)
     hs = h / n
     half = 0.5 * hs
     z, phi, w, pd = state
@@ -152,6 +165,13 @@ def integrate_plant(state, t, h, actuation, coefficients, max_substep, g=G, smoo
 
 
 # --- Extremum-seeking controller (paper eq. 4-5, reference-notes section 1) ---
+#
+# The paper's loop is tau_hat' = K*J*a*Omega*cos(Omega*t).  The classical ES
+# structure (Krstic & Wang 2000; MATLAB's Extremum Seeking Control block) adds,
+# each off at 0 (the default, which is the paper's loop exactly):
+#   washout   eta' = omega_h*(J - eta), and J - eta is demodulated instead of J;
+#   low-pass  xi'  = omega_l*((J - eta)*a*Omega*cos(Omega*t + phase) - xi), tau_hat' = K*xi;
+#   phase     of the demodulation relative to the dither.
 
 def es_objective(kind, z, w_dot, external):
     """The measured objective J: z^2 (m^2), w_dot^2 (m^2/s^4) or an external value."""
@@ -162,30 +182,61 @@ def es_objective(kind, z, w_dot, external):
     return external
 
 
-def es_torque(t, tau_hat, a, omega):
+def es_actuation(t, tau_hat, a, omega):
     """ES actuation tau = tau_hat + a*Omega*cos(Omega*t), rad/s^2."""
     return tau_hat + a * omega * cos(omega * t)
 
 
-def es_tau_hat_rate(t, J, K, a, omega):
-    """Demodulated update tau_hat' = K*J*a*Omega*cos(Omega*t), rad/s^3."""
-    return K * J * a * omega * cos(omega * t)
+def es_rates(t, J, tau_hat, eta, xi, K, a, omega, omega_h=0.0, omega_l=0.0, phase=0.0):
+    """(tau_hat', eta', xi') of the ES controller, in rad/s^3, J's unit per s and rad/s^3 per unit of K.
 
-
-def es_harmonics(t, tau_hat, J, K, a, omega):
-    """Exact ES actuation over a step that starts at t, with J held.
-
-    With J constant, tau_hat(s) = tau_hat(t) + K*J*a*(sin(Omega*s) - sin(Omega*t)),
-    so tau(s) = bias + amp_sin*sin(Omega*s) + amp_cos*cos(Omega*s) with the
-    returned (bias, amp_sin, amp_cos), all in rad/s^2.
+    ``omega_h`` and ``omega_l`` (rad/s) switch the washout and the low-pass on
+    when > 0; ``phase`` (rad) shifts the demodulation.
     """
-    gain = K * J * a
-    return tau_hat - gain * sin(omega * t), gain, a * omega
+    eta_rate = omega_h * (J - eta) if omega_h > 0.0 else 0.0
+    if omega_l > 0.0:
+        demodulated = (J - eta) * a * omega * cos(omega * t + phase)
+        return K * xi, eta_rate, omega_l * (demodulated - xi)
+    return K * (J - eta) * a * omega * cos(omega * t + phase), eta_rate, 0.0
 
 
-def es_tau_hat_step(t, h, tau_hat, J, K, a, omega):
-    """tau_hat(t+h): exact integral of :func:`es_tau_hat_rate` with J held."""
-    return tau_hat + K * J * a * (sin(omega * (t + h)) - sin(omega * t))
+def es_step(t, h, tau_hat, eta, xi, J, K, a, omega, omega_h=0.0, omega_l=0.0, phase=0.0):
+    """The ES controller over [t, t+h] with J held: its states at t+h and its actuation over the step.
+
+    Returns ((tau_hat, eta, xi) at t + h, (bias, amp_sin, amp_cos)) with the
+    actuation tau(s) = bias + amp_sin*sin(Omega*s) + amp_cos*cos(Omega*s), rad/s^2.
+
+    The washout state is exact with J held; the demodulated J - eta is held at
+    its mid-step value.  The rest is then exact: tau_hat integrates
+    K*(J - eta)*a*Omega*cos(Omega*s + phase) in closed form, or with the
+    low-pass the exact response of xi (a harmonic part and a decaying
+    transient), whose transient alone enters the actuation at its mid-step
+    value, the one part of tau that is not a sum of sin and cos.  With every
+    option off this is the exact integral of the paper's tau_hat' with J held.
+    """
+    if omega_h > 0.0:
+        eta_end = J + (eta - J) * exp(-omega_h * h)
+        held = (J - eta) * exp(-0.5 * omega_h * h)
+    else:
+        eta_end, held = eta, J - eta
+    theta0, theta1 = omega * t + phase, omega * (t + h) + phase
+    if omega_l > 0.0:
+        c = held * a * omega * omega_l / (omega_l * omega_l + omega * omega)
+        xi_forced0 = c * (omega_l * cos(theta0) + omega * sin(theta0))
+        xi_forced1 = c * (omega_l * cos(theta1) + omega * sin(theta1))
+        P0 = c * (omega_l * sin(theta0) - omega * cos(theta0)) / omega  # P' = the forced xi
+        P1 = c * (omega_l * sin(theta1) - omega * cos(theta1)) / omega
+        transient = xi - xi_forced0
+        xi_end = xi_forced1 + transient * exp(-omega_l * h)
+        tau_hat_end = tau_hat + K * (P1 - P0) - K * transient * expm1(-omega_l * h) / omega_l
+        scale = K * c / omega
+        bias = tau_hat - K * P0 - K * transient * expm1(-0.5 * omega_l * h) / omega_l
+        amp_sin = scale * (omega_l * cos(phase) + omega * sin(phase))
+        amp_cos = a * omega + scale * (omega_l * sin(phase) - omega * cos(phase))
+        return (tau_hat_end, eta_end, xi_end), (bias, amp_sin, amp_cos)
+    gain = K * held * a
+    tau_hat_end = tau_hat + gain * (sin(theta1) - sin(theta0))
+    return (tau_hat_end, eta_end, xi), (tau_hat - gain * sin(theta0), gain * cos(phase), a * omega + gain * sin(phase))
 
 
 def trim_rate_amplitude(kL, g=G):
@@ -204,7 +255,7 @@ def pid_amplitude(e, integral, e_dot, kp, ki, kd, U0=0.0):
     return U0 + kp * e + ki * integral + kd * e_dot
 
 
-def pid_torque(t, U, I_F, omega):
+def pid_actuation(t, U, I_F, omega):
     """PID actuation (U/I_F)*cos(Omega*t), rad/s^2."""
     return U / I_F * cos(omega * t)
 

@@ -2,8 +2,8 @@
 
 from math import sqrt
 
-from fmus.common import blocks
-from fmus.common.fmi import HoverSlave, Var
+from ..common import blocks
+from ..common.fmi import HoverSlave, Var
 
 
 class GaussianNoise(HoverSlave):
@@ -14,28 +14,25 @@ class GaussianNoise(HoverSlave):
     """
 
     VARIABLES = (
-        Var("variance", "parameter", 1e-4, None, "Noise variance in the signal's unit squared (the paper: 1e-4 m2 on z)"),
-        Var("seed", "parameter", 0, None, "Seed of the generator (>= 0)"),
+        Var("variance", "parameter", 1e-4, None, "Noise variance in the signal's unit squared (the paper: 1e-4 m2 on z)", ">= 0"),
+        Var("seed", "parameter", 0, None, "Seed of the generator (>= 0)", ">= 0"),
         Var("u", "input", 0.0, None, "Signal in (any unit; y has the same)"),
-        Var("y", "output", 0.0, None, "u plus the noise of the current communication point"),
+        Var("y", "output", 0.0, None, "u plus the noise of the current communication point", depends=("u",)),
         Var("noise", "output", 0.0, None, "The noise sqrt(variance)*n_k added at the current communication point"),
     )
-    INTERNAL_STATE = ("_count",)
-
-    def validate(self):
-        self.require(self.variance >= 0.0, f"variance = {self.variance!r} must be >= 0")
-        self.require(self.seed >= 0, f"seed = {self.seed!r} must be >= 0")
+    INTERNAL_STATE = ("_generator",)
 
     def initialize(self):
-        self._count = 0
-        self.restored()
+        self._sequence = blocks.NormalSequence(self.seed)
+
+    def before_save(self):
+        self._generator = self._sequence.snapshot() if self.initialized else None
 
     def restored(self):
-        if self._count is not None:  # None: a state saved before the initialization
-            self._sequence = blocks.NormalSequence(self.seed, self._count)
+        if self._generator is not None:  # None: a state saved before the initialization
+            self._sequence = blocks.NormalSequence.restore(self.seed, self._generator)
 
     def step(self, t, h):
-        self._count = self._sequence.count + 1
         self._sequence.advance()
 
     def update_outputs(self):

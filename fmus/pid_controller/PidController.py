@@ -2,12 +2,14 @@
 
 from math import pi
 
-from fmus.common import physics
-from fmus.common.fmi import HoverSlave, Var
-from fmus.common.species import HAWKMOTH
+from ..common import physics
+from ..common.fmi import HoverSlave, Var
+from ..common.species import HAWKMOTH
+from ..common.variables import State
 
 H = HAWKMOTH
 
+SENSED = ("z", "z_dot", "e_integral")  # what U depends on: the inputs, and the state (Model Exchange)
 HAND_TUNED_GAINS = (3.66e-3, 2.936e-3, 2.00e-3)
 """Hawkmoth (kp, ki, kd) derived by hand in the paper (section III.C)."""
 
@@ -25,26 +27,23 @@ class PidController(HoverSlave):
         Var("ki", "parameter", HAND_TUNED_GAINS[1], "N/s", "Integral gain"),
         Var("kd", "parameter", HAND_TUNED_GAINS[2], "N.s", "Derivative gain"),
         Var("z_desired", "parameter", 0.1, "m", "Altitude set point"),
-        Var("I_F", "parameter", H["I_F"], "kg.m2", "Wing flapping moment of inertia (actuation is U/I_F)"),
-        Var("f", "parameter", H["f"], "Hz", "Flapping frequency, Omega = 2*pi*f"),
+        Var("I_F", "parameter", H["I_F"], "kg.m2", "Wing flapping moment of inertia (actuation is U/I_F)", "> 0"),
+        Var("f", "parameter", H["f"], "Hz", "Flapping frequency, Omega = 2*pi*f", "> 0"),
         Var("U0", "parameter", 0.0, "N.m", "Feed-forward flapping amplitude"),
         Var("extrapolate", "parameter", True, None, "Hold U over a step at its mean under a quadratic extrapolation of the error"),
         Var("rate_input", "parameter", False, None, "Take de/dt from the input z_dot (a velocity sensor) instead of differencing z"),
         Var("z", "input", 0.0, "m", "Measured altitude"),
         Var("z_dot", "input", 0.0, "m/s", "Measured vertical velocity (used when rate_input is true)"),
-        Var("tau", "output", 0.0, "rad/s2", "Actuation at the current time (for a zero-order-hold wiring)"),
-        Var("tau_bias", "output", 0.0, "rad/s2", "Exact actuation over the coming step: constant part (always 0)"),
-        Var("tau_sin", "output", 0.0, "rad/s2", "Exact actuation over the coming step: sin(Omega*t) amplitude (always 0)"),
-        Var("tau_cos", "output", 0.0, "rad/s2", "Exact actuation over the coming step: cos(Omega*t) amplitude, U/I_F"),
-        Var("U", "output", 0.0, "N.m", "Flapping amplitude at the current time"),
-        Var("e", "output", 0.0, "m", "Error z - z_desired"),
+        Var("tau", "output", 0.0, "rad/s2", "Actuation at the current time (for a zero-order-hold wiring)", depends=SENSED),
+        Var("tau_bias", "output", 0.0, "rad/s2", "Actuation over the coming step: constant part (always 0)"),
+        Var("tau_sin", "output", 0.0, "rad/s2", "Actuation over the coming step: sin(Omega*t) amplitude (always 0)"),
+        Var("tau_cos", "output", 0.0, "rad/s2", "Actuation over the coming step: cos(Omega*t) amplitude, U/I_F", depends=SENSED),
+        Var("U", "output", 0.0, "N.m", "Flapping amplitude at the current time", depends=SENSED),
+        Var("e", "output", 0.0, "m", "Error z - z_desired", depends=("z",)),
         Var("e_integral", "output", 0.0, "m.s", "Integral of the error"),
     )
+    STATES = (State("e_integral", "m"),)
     INTERNAL_STATE = ("_omega", "_e_history", "_rate_previous", "_h_previous")
-
-    def validate(self):
-        self.require(self.I_F > 0.0, f"I_F = {self.I_F!r} kg.m2 must be > 0")
-        self.require(self.f > 0.0, f"f = {self.f!r} Hz must be > 0")
 
     def initialize(self):
         self._omega = 2.0 * pi * self.f
@@ -91,7 +90,7 @@ class PidController(HoverSlave):
         e, rate, _ = self._error_polynomial()
         self.e = e
         self.U = physics.pid_amplitude(e, self.e_integral, rate, self.kp, self.ki, self.kd, self.U0)
-        self.tau = physics.pid_torque(self.time, self.U, self.I_F, self._omega)
+        self.tau = physics.pid_actuation(self.time, self.U, self.I_F, self._omega)
         e_mean, integral_mean, rate_mean = self._means_over_step(self._h_previous or 0.0)
         U_step = physics.pid_amplitude(e_mean, integral_mean, rate_mean, self.kp, self.ki, self.kd, self.U0)
         self.tau_bias, self.tau_sin, self.tau_cos = 0.0, 0.0, U_step / self.I_F

@@ -1,7 +1,7 @@
 """TransportDelay: the master's delay block as an FMU (algorithm in fmus/common/blocks.py)."""
 
-from fmus.common import blocks
-from fmus.common.fmi import HoverSlave, Var
+from ..common import blocks
+from ..common.fmi import HoverSlave, Var
 
 
 class TransportDelay(HoverSlave):
@@ -12,20 +12,20 @@ class TransportDelay(HoverSlave):
     """
 
     VARIABLES = (
-        Var("delay", "parameter", 0.047, "s", "Transport delay (>= 0); the paper's largest is 0.047 s"),
+        Var("delay", "parameter", 0.047, "s", "Transport delay (>= 0); the paper's largest is 0.047 s", ">= 0"),
         Var("u", "input", 0.0, None, "Signal in (any unit; y has the same)"),
-        Var("y", "output", 0.0, None, "Delayed signal u(t - delay)"),
+        Var("y", "output", 0.0, None, "Delayed signal u(t - delay)", depends=("u",)),
     )
     INTERNAL_STATE = ("_samples",)
-
-    def validate(self):
-        self.require(self.delay >= 0.0, f"delay = {self.delay!r} s must be >= 0")
 
     def initialize(self):
         self._samples = []  # [t_i, u_i] at earlier communication points
 
     def step(self, t, h):
         blocks.commit_sample(self._samples, t, self.u, self.delay)
+        self.require(len(self._samples) <= blocks.MAX_DELAY_SAMPLES,
+                     f"a delay of {self.delay:.9g} s at steps of {h:.9g} s needs more than "
+                     f"{blocks.MAX_DELAY_SAMPLES} stored samples")
 
     def update_outputs(self):
         self.y = blocks.delayed_value(self._samples, self.time, self.u, self.delay)

@@ -1,0 +1,32 @@
+"""Python API: run a scenario by co-simulation or by the reference solver.
+
+>>> from hoverfmu.cosim import Scenario, run
+>>> result, summary = run(Scenario(species="hawkmoth", controller="pid", t_end=20.0))
+>>> round(summary["overshoot_pct"])          # doctest: +SKIP
+770
+"""
+
+from hoverfmu.cosim.hover.fmu_store import fmu_paths
+from hoverfmu.cosim.hover.metrics import summarize
+from hoverfmu.cosim.master.execution import simulate
+
+
+def run(scenario, fmu_dir=None, progress=None):
+    """Co-simulate ``scenario`` with the FMUs; return (RunResult, summary dict).
+
+    ``fmu_dir`` is a folder holding the .fmu files (default: the build cache,
+    built on first use; ``scenario.native`` picks the kind).  ``progress(steps_done)``
+    is called every 1000 steps.
+    """
+    setup = scenario.setup
+    paths = fmu_paths(fmu_dir, setup.models, native=scenario.native)
+    result = simulate(setup.system, paths, scenario.step, scenario.t_end, scenario.record_every, progress)
+    return result, summarize(result, setup)
+
+
+def reference(scenario, **solver_options):
+    """Solve ``scenario`` with the monolithic reference solver; return (RunResult, summary)."""
+    from hoverfmu.cosim.hover.reference_solver import reference_solve
+
+    result = reference_solve(scenario.setup, **solver_options)
+    return result, summarize(result, scenario.setup)

@@ -1,0 +1,93 @@
+"""Writing results: trace.csv, summary.json and plot.png, each atomically.
+
+Every file is written to a temporary name in the target folder and renamed
+into place, so an interrupted run never leaves a truncated file.
+"""
+
+import json
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from hoverfmu.cosim.hover.metrics import cycle_mean
+
+
+@contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; rename it into place on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(handle)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is not what a result file should have
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_trace(path, columns, data):
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+
+
+def read_trace(path):
+    """(columns, data) of a trace CSV written by :func:`write_trace`."""
+    with open(path) as handle:
+        columns = handle.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return columns, data
+
+
+def write_json(path, payload):
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n")
+
+
+def write_plot(path, result, title, frequency=None):
+    """z, w, lift-to-weight and the controller's mean input against time.
+
+    With the flapping ``frequency`` (Hz), L/(mg) is also drawn as its mean over
+    a flapping cycle, which shows the hover balance under the ripple.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.column("time")
+    every = max(1, len(t) // 20000)  # enough points for a figure, not more
+    panels = [("z", "z [m] (positive down)"), ("w", "w [m/s]"), ("lift_to_weight", "L/(mg)")]
+    panels.append(("tau_hat", "tau_hat [rad/s^2]") if "tau_hat" in result.columns else ("U", "U [N m]"))
+    figure, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 8))
+    for axis, (name, label) in zip(axes, panels):
+        values = result.column(name)
+        if name == "lift_to_weight" and frequency and len(t) > 2:
+            axis.plot(t[::every], values[::every], lw=0.5, color="0.75", label="instantaneous")
+            axis.plot(t[::every], cycle_mean(t, values, frequency)[::every], lw=1.0, label="mean over a cycle")
+            axis.legend(fontsize=7, loc="lower right")
+        else:
+            axis.plot(t[::every], values[::every], lw=0.8)
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    figure.tight_layout()
+    with atomic_path(path) as tmp:
+        figure.savefig(tmp, dpi=110, format="png")
+    plt.close(figure)
+
+
+def write_run(out_dir, result, summary, title, frequency=None):
+    """trace.csv, summary.json and plot.png of one run into ``out_dir``."""
+    out_dir = Path(out_dir)
+    write_trace(out_dir / "trace.csv", result.columns, result.data)
+    write_json(out_dir / "summary.json", summary)
+    write_plot(out_dir / "plot.png", result, title, frequency)

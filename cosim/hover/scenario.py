@@ -1,0 +1,336 @@
+"""Scenarios: the user-facing description of one run, and the set-up it resolves to.
+
+A :class:`Scenario` holds the options of ``hoverfmu run`` (also readable from
+a TOML file).  It is resolved once, when it is made, into a :class:`Setup`:
+the plant's and the controller's FMU parameters, the flapping frequency, what
+is measured and the system of FMUs and blocks.  The co-simulation, the
+reference solver and the metrics all take that one set-up, so they always
+simulate the same case.  Parameters are checked against the models' declared
+variable tables (``fmus/common/variables.py``), the same checks the FMUs make.
+"""
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from math import isfinite
+from types import MappingProxyType
+
+from hoverfmu.cosim.hover import paper
+from hoverfmu.cosim.master.functions import GaussianNoise, SquaredDeviation, TransportDelay
+from hoverfmu.cosim.master.system import Component, Connection, SystemDescription
+from hoverfmu.fmus.common import physics
+from hoverfmu.fmus.common.species import COEFFICIENT_SETS, SPECIES, species_parameters
+from hoverfmu.fmus.common.species import OBJECTIVES as PUBLISHED_OBJECTIVES
+from hoverfmu.fmus.common.variables import value_error
+from hoverfmu.fmus.models import parameters as declared_parameters
+
+CONTROLLERS = ("es", "pid", "open-loop")
+OBJECTIVES = PUBLISHED_OBJECTIVES + ("lift",)
+"""z2: J = z^2; wdot2: J = w_dot^2; lift: J = (L/(m g) - 1)^2, the objective the paper's
+LaTeX source keeps in a comment, measured by a function block on plant.lift_to_weight and
+fed to the controller's external input J_in (a, K as for wdot2: Table III has no column)."""
+WIRINGS = ("harmonic", "tau")
+PID_GAIN_SETS = ("hand", "ga")
+DEFAULT_STEP = 2e-3
+"""Default communication step of ES and open loop, s: the largest tried that keeps
+every species within 0.1 % of the reference with the harmonic wiring (docs/verification.md)."""
+DEFAULT_STEPS = {"es": DEFAULT_STEP, "open-loop": DEFAULT_STEP, "pid": 2.5e-4}
+"""PID: the paper's GA-optimal gains (25x the hand-tuned ones) make U move within a
+step while it is held: max|dz| is 3.6e-2 of max|z| at 2e-3 s, 2.6e-4 at 5e-4 s and
+6e-5 at 2.5e-4 s, where w also meets `hoverfmu verify`'s tolerances."""
+Z_BOUND = 1e3
+"""A run whose |z| exceeds this (m) is declared diverged."""
+
+MODEL_OF = {"plant": "FlappingPlant", "es": "EsController", "open-loop": "EsController",
+            "pid": "PidController"}
+HARMONIC_INPUTS = ("tau_bias", "tau_sin", "tau_cos")
+PLANT_COLUMNS = ("z", "w", "phi", "phi_dot", "w_dot", "lift_to_weight")
+CONTROLLER_COLUMNS = {"es": ("tau", "tau_hat", "J"), "open-loop": ("tau", "tau_hat", "J"),
+                      "pid": ("tau", "U", "e")}
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario option; the message is one line meant for the user."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run.  Times in s, w0 in m/s, noise variance in m^2 (on z).
+
+    ``params`` overrides FMU parameters: ``{"plant.kd1": 0.03, "K": 5000}``; a
+    bare name must belong to exactly one of plant and controller.
+    ``pid_gains`` selects the published PID gains: ``"hand"`` (hawkmoth only,
+    paper section III.C) or ``"ga"`` (tab:PID_gains); None picks hand for
+    hawkmoth and ga otherwise.  ``native`` runs the native (C) FMUs instead of
+    the pythonfmu ones.
+
+    The resolved set-up is :attr:`setup` (made once, with the scenario).
+    """
+
+    species: str = "hawkmoth"
+    coefficients: str = "default"
+    controller: str = "es"
+    objective: str = "z2"
+    w0: float = 0.2
+    t_end: float = 10.0
+    step: float | None = None  # None: DEFAULT_STEPS[controller]
+    delay: float = 0.0
+    noise_var: float = 0.0
+    seed: int = 0
+    wiring: str = "harmonic"
+    record_every: int = 1
+    pid_gains: str | None = None
+    native: bool = False
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        _check_choice("species", self.species, SPECIES)
+        _check_choice("coefficients", self.coefficients, COEFFICIENT_SETS)
+        _check_choice("controller", self.controller, CONTROLLERS)
+        _check_choice("objective", self.objective, OBJECTIVES)
+        _check_choice("wiring", self.wiring, WIRINGS)
+        if self.step is None:
+            object.__setattr__(self, "step", DEFAULT_STEPS[self.controller])
+        if self.pid_gains is not None:
+            _check_choice("pid_gains", self.pid_gains, PID_GAIN_SETS)
+        for name in ("w0", "t_end", "step", "delay", "noise_var"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not isfinite(value):
+                raise ScenarioError(f"{name} must be a finite number, got {value!r}")
+        if self.t_end <= 0:
+            raise ScenarioError(f"t_end must be > 0 s, got {self.t_end!r}")
+        if self.step <= 0:
+            raise ScenarioError(f"step must be > 0 s, got {self.step!r}")
+        if self.step > self.t_end:
+            raise ScenarioError(f"step ({self.step!r} s) must not exceed t_end ({self.t_end!r} s)")
+        if self.delay < 0:
+            raise ScenarioError(f"delay must be >= 0 s, got {self.delay!r}")
+        if self.noise_var < 0:
+            raise ScenarioError(f"noise_var must be >= 0, got {self.noise_var!r}")
+        for name in ("seed", "record_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ScenarioError(f"{name} must be an integer, got {value!r}")
+        if not isinstance(self.native, bool):
+            raise ScenarioError(f"native must be true or false, got {self.native!r}")
+        if self.record_every < 1:
+            raise ScenarioError(f"record_every must be >= 1, got {self.record_every!r}")
+        if self.seed < 0:
+            raise ScenarioError(f"seed must be >= 0, got {self.seed!r}")
+        steps = self.t_end / self.step
+        if abs(steps - round(steps)) > 1e-9 * steps:
+            raise ScenarioError(f"t_end ({self.t_end!r} s) must be a whole number of steps ({self.step!r} s)")
+        if not isinstance(self.params, dict):
+            raise ScenarioError("params must be a table of NAME = VALUE")
+        object.__setattr__(self, "setup", resolve(self))  # not a field: derived, and checked now
+
+    def __reduce__(self):  # pickle the options only; the set-up is resolved again
+        return (Scenario, tuple(getattr(self, f.name) for f in fields(self)))
+
+    def to_dict(self):
+        return asdict(self)
+
+    def with_options(self, **options):
+        """A copy with the given fields replaced (None values are ignored)."""
+        return replace(self, **{k: v for k, v in options.items() if v is not None})
+
+
+def _check_choice(name, value, choices):
+    if value not in choices:
+        raise ScenarioError(f"unknown {name} {value!r}; choose one of {', '.join(choices)}")
+
+
+def read_toml(path, what, error_class):
+    """The table of a TOML file; any problem is ``error_class`` with a one-line message."""
+    try:
+        with open(path, "rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise error_class(f"{what} file not found: {path}") from None
+    except IsADirectoryError:
+        raise error_class(f"{what} file is a folder: {path}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise error_class(f"malformed {what} file {path}: {error}") from None
+    except OSError as error:
+        raise error_class(f"cannot read {what} file {path}: {error.strerror}") from None
+
+
+def load_scenario(path, **overrides):
+    """Read a TOML scenario file; ``overrides`` (CLI flags) win over its values."""
+    table = read_toml(path, "scenario", ScenarioError)
+    known = {f.name for f in fields(Scenario)}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ScenarioError(f"unknown option(s) in {path}: {', '.join(unknown)}")
+    params = table.get("params", {})
+    if not isinstance(params, dict):
+        raise ScenarioError(f"invalid scenario file {path}: params must be a table of NAME = VALUE")
+    params = {**params, **(overrides.pop("params", None) or {})}
+    table.update({k: v for k, v in overrides.items() if v is not None})
+    table["params"] = params
+    try:
+        return Scenario(**table)
+    except TypeError as error:
+        raise ScenarioError(f"invalid scenario file {path}: {error}") from None
+
+
+# --- the set-up -------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Setup:
+    """A resolved scenario: everything a run needs, computed once.
+
+    ``plant`` and ``controller`` are the FMU parameters (read-only mappings);
+    ``frequency`` is the flapping frequency (Hz); ``feedback`` the plant output
+    the controller measures and ``feedback_input`` the controller input it
+    feeds; ``system`` the :class:`~hoverfmu.cosim.master.system.SystemDescription`.
+    """
+
+    scenario: Scenario
+    plant: MappingProxyType
+    controller: MappingProxyType
+    controller_model: str
+    frequency: float
+    feedback: str
+    feedback_input: str
+    system: SystemDescription
+
+    @property
+    def models(self):
+        """The model names of the system's FMUs."""
+        return tuple(dict.fromkeys(c.model for c in self.system.components))
+
+    @property
+    def columns(self):
+        """Columns of trace.csv after time, identical for co-simulation and reference."""
+        return PLANT_COLUMNS + CONTROLLER_COLUMNS[self.scenario.controller] + ("sensed",)
+
+
+def _pid_gains(scenario):
+    gains = scenario.pid_gains or ("hand" if scenario.species == "hawkmoth" else "ga")
+    if gains == "hand":
+        if scenario.species != "hawkmoth":
+            raise ScenarioError(f"no hand-tuned PID gains are published for {scenario.species}; "
+                                "use pid_gains = 'ga'")
+        return paper.HAND_TUNED_PID
+    return paper.GA_PID_GAINS[scenario.species]
+
+
+def _defaults(scenario):
+    """Plant and controller parameters before the user's ``params``."""
+    s = species_parameters(scenario.species, scenario.coefficients)
+    plant = dict(kd1=s["kd1"], kL=s["kL"], kd2=s["kd2"], kd3=s["kd3"], f=s["f"], g=physics.G,
+                 z0=0.0, phi0=0.0, w0=float(scenario.w0), phi_dot0=0.0, smooth_n=0.0,
+                 max_substep=1e-4)
+    if scenario.controller == "es":
+        table = "wdot2" if scenario.objective == "lift" else scenario.objective
+        a, K = s[f"a_{table}"], s[f"K_{table}"]
+        fmu_objective = "external" if scenario.objective == "lift" else scenario.objective
+        controller = dict(a=a, K=K, f=s["f"], objective=fmu_objective, extrapolate=True,
+                          tau_hat0=0.0, omega_h=0.0, omega_l=0.0, phase=0.0)
+    elif scenario.controller == "open-loop":
+        # Open loop = ES with K = 0 at the trim flapping-rate amplitude (docs/conventions.md).
+        controller = dict(a=physics.trim_rate_amplitude(s["kL"]), K=0.0, f=s["f"], objective="z2",
+                          extrapolate=True, tau_hat0=0.0, omega_h=0.0, omega_l=0.0, phase=0.0)
+    else:
+        kp, ki, kd = _pid_gains(scenario)
+        # de/dt from the plant's velocity (a rate sensor), as the reference has it: de/dt = w(t - d)
+        controller = dict(kp=kp, ki=ki, kd=kd, z_desired=0.1, I_F=s["I_F"], f=s["f"], U0=0.0,
+                          extrapolate=True, rate_input=True)
+    return plant, controller
+
+
+def _convert(name, value, start):
+    """Check a user value against the declared type of the parameter."""
+    if isinstance(start, bool):
+        if isinstance(value, str) and value.lower() in ("true", "false", "1", "0"):
+            return value.lower() in ("true", "1")
+        if isinstance(value, bool):
+            return value
+        raise ScenarioError(f"parameter {name} must be true or false, got {value!r}")
+    if isinstance(start, str):
+        return str(value)
+    if isinstance(start, int):
+        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, str) and value.isdigit())):
+            raise ScenarioError(f"parameter {name} must be an integer, got {value!r}")
+        return int(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"parameter {name} must be a number, got {value!r}") from None
+    if isinstance(value, bool) or not isfinite(number):
+        raise ScenarioError(f"parameter {name} must be a finite number, got {value!r}")
+    return number
+
+
+def _parameters(scenario, controller_model):
+    """(plant, controller) parameter dicts of a scenario, its ``params`` applied and checked."""
+    plant, controller = _defaults(scenario)
+    targets = {"plant": (plant, declared_parameters("FlappingPlant")),
+               "controller": (controller, declared_parameters(controller_model))}
+    for name, value in scenario.params.items():
+        if "." in name:
+            component, _, variable = name.partition(".")
+            if component not in targets or variable not in targets[component][1]:
+                raise ScenarioError(f"unknown parameter {name!r}")
+            owners = [component]
+        else:
+            variable = name
+            owners = [c for c, (_, declared) in targets.items() if variable in declared]
+            if not owners:
+                raise ScenarioError(f"unknown parameter {name!r}")
+            if len(owners) > 1:
+                raise ScenarioError(f"parameter {name!r} is ambiguous; write plant.{name} or controller.{name}")
+        values, declared = targets[owners[0]]
+        values[variable] = _convert(name, value, declared[variable].start)
+    for values, declared in targets.values():  # the FMUs' own checks (fmus/common/variables.py)
+        for variable, value in values.items():
+            why = value_error(declared[variable], value)
+            if why is not None:
+                raise ScenarioError(why)
+    return plant, controller
+
+
+def _feedback(scenario):
+    """(plant output measured, controller input fed): z, w_dot (J = wdot^2) or lift_to_weight (lift)."""
+    if scenario.controller != "es" or scenario.objective == "z2":
+        return "z", "z"
+    if scenario.objective == "wdot2":
+        return "w_dot", "w_dot"
+    return "lift_to_weight", "J_in"
+
+
+def resolve(scenario):
+    """The :class:`Setup` of a scenario (``Scenario.setup`` holds it; call this only to rebuild one)."""
+    controller_model = MODEL_OF[scenario.controller]
+    plant, controller = _parameters(scenario, controller_model)
+    feedback, feedback_input = _feedback(scenario)
+    system = _system(scenario, plant, controller, controller_model, feedback, feedback_input)
+    return Setup(scenario, MappingProxyType(plant), MappingProxyType(controller), controller_model,
+                 plant["f"], feedback, feedback_input, system)
+
+
+# --- system -----------------------------------------------------------------
+
+def _system(scenario, plant, controller, controller_model, feedback, feedback_input):
+    """The system of FMUs and blocks: plant, controller, wiring, delay, noise, sensor."""
+    blocks = []
+    if scenario.delay > 0:
+        blocks.append(TransportDelay(float(scenario.delay)))
+    if scenario.noise_var > 0:
+        blocks.append(GaussianNoise(float(scenario.noise_var), scenario.seed))
+    if feedback == "lift_to_weight":
+        blocks.append(SquaredDeviation(1.0))  # the sensor: J = (L/(m g) - 1)^2
+    actuation = HARMONIC_INPUTS if scenario.wiring == "harmonic" else ("tau",)
+    connections = (Connection(f"plant.{feedback}", f"controller.{feedback_input}", tuple(blocks)),)
+    if scenario.controller == "pid" and controller["rate_input"]:
+        # the velocity sensor shares the transport delay, not the altitude sensor's noise
+        delay = tuple(b for b in blocks if isinstance(b, TransportDelay))
+        connections += (Connection("plant.w", "controller.z_dot", delay),)
+    connections += tuple(Connection(f"controller.{v}", f"plant.{v}") for v in actuation)
+    observed = {c: f"plant.{c}" for c in PLANT_COLUMNS}
+    observed.update({c: f"controller.{c}" for c in CONTROLLER_COLUMNS[scenario.controller]})
+    observed["sensed"] = f"controller.{feedback_input}"
+    return SystemDescription(
+        components=(Component("plant", "FlappingPlant", dict(plant)),
+                    Component("controller", controller_model, dict(controller))),
+        connections=connections, observed=observed, bounds={"plant.z": Z_BOUND})

@@ -1,0 +1,176 @@
+"""Stability of the averaged systems (paper section IV, reference-notes section 4).
+
+The time-periodic loop x' = Z(x) + Y(x)*Omega*cos(Omega*t) is replaced by its
+variation-of-constants average
+
+    x' = Z(x) + (1/4) [Y, [Y, Z]](x),     [A, B] = (dB/dx) A - (dA/dx) B,
+
+computed symbolically with sympy after |phi_dot| is smoothed as
+phi_dot*(2/pi)*atan(n*phi_dot), n = 50, then linearised; the eigenvalues of
+the Jacobian are reported.
+
+* ES (states z, phi, w, phi_dot, tau_hat): Z = (w, phi_dot, w', -kd3*w*phi_dot
+  - kd2*|phi_dot|*phi_dot + tau_hat, 0), Y = (0, 0, 0, a, K*J*a), J = z^2 or
+  w'^2, linearised at x = (0, 0, 0, 0, 0.1).
+* Open loop (z, phi, w, phi_dot): Y = (0, 0, 0, sqrt(2 g / kL)) (the trim
+  flapping-rate amplitude), linearised at 0.
+* PID (the paper's design path, reference-notes section 2): the average with
+  input U, Y = (0, 0, 0, 1/I_F) and the factor U^2/(4 Omega_d^2), linearised at
+  x = 0 and the trim amplitude U_trim, gives z(s)/U(s) = -b/(s^2 + a s); the
+  PID U = kp*e + ki*int(e) + kd*de/dt with e = z - z_desired (the law the
+  simulations use) closes it.  The authors' gain script uses
+  Omega_d = 1.08 * 2*pi*f and, for hawkmoth, U_trim = 0.004242; other species'
+  U_trim is found here by shooting on the periodic orbit (w = 0).
+"""
+
+from functools import lru_cache
+from math import pi
+
+import numpy as np
+import sympy as sp
+
+from hoverfmu.fmus.common.physics import G, trim_rate_amplitude
+from hoverfmu.fmus.common.species import species_parameters
+
+SMOOTHING_N = 50
+ES_POINT_TAU_HAT = 0.1
+DESIGN_OMEGA_FACTOR = 1.08
+HAWKMOTH_CODE_U_TRIM = 0.004242
+"""N*m; the trim amplitude in the authors' PID design script (reference-notes section 2)."""
+
+z, phi, w, phi_dot, tau_hat, U = sp.symbols("z phi w phi_dot tau_hat U", real=True)
+
+
+def lie_bracket(A, B, X):
+    """[A, B] = (dB/dx) A - (dA/dx) B for column vector fields A, B over the states X."""
+    return B.jacobian(X) * A - A.jacobian(X) * B
+
+
+def averaged_field(Z, Y, X, scale=sp.Rational(1, 4)):
+    """Z + scale*[Y, [Y, Z]]: the second-order variation-of-constants average."""
+    return Z + scale * lie_bracket(Y, lie_bracket(Y, Z, X), X)
+
+
+def _smooth_abs(x):
+    return x * 2 / sp.pi * sp.atan(SMOOTHING_N * x)
+
+
+def _plant_field(p):
+    """(w', phi_dot' without input) of the smoothed plant, sympy expressions."""
+    w_dot = G - p["kd1"] * _smooth_abs(phi_dot) * w - p["kL"] * phi_dot**2
+    phi_ddot = -p["kd3"] * w * phi_dot - p["kd2"] * _smooth_abs(phi_dot) * phi_dot
+    return w_dot, phi_ddot
+
+
+def _eigenvalues(field, X, point):
+    jacobian = np.array(field.jacobian(X).subs(point).evalf().tolist(), dtype=float)
+    return np.linalg.eigvals(jacobian)
+
+
+def dominant_pair(eigenvalues, tolerance=1e-9):
+    """The two non-zero eigenvalues of largest magnitude, largest first (as the paper reports)."""
+    nonzero = [e for e in eigenvalues if abs(e) > tolerance]
+    ordered = sorted(nonzero, key=abs, reverse=True)
+    return [complex(e) if abs(complex(e).imag) > tolerance else float(np.real(e)) for e in ordered[:2]]
+
+
+def es_eigenvalues(species, objective):
+    """All eigenvalues of the averaged ES loop at (0, 0, 0, 0, 0.1), 1/s."""
+    p = species_parameters(species)
+    X = sp.Matrix([z, phi, w, phi_dot, tau_hat])
+    w_dot, phi_ddot = _plant_field(p)
+    Z = sp.Matrix([w, phi_dot, w_dot, phi_ddot + tau_hat, 0])
+    a, K = p[f"a_{objective}"], p[f"K_{objective}"]
+    J = z**2 if objective == "z2" else w_dot**2
+    Y = sp.Matrix([0, 0, 0, a, K * J * a])
+    point = {z: 0, phi: 0, w: 0, phi_dot: 0, tau_hat: ES_POINT_TAU_HAT}
+    return _eigenvalues(averaged_field(Z, Y, X), X, point)
+
+
+def open_loop_eigenvalues(species):
+    """All eigenvalues of the averaged open loop at the trim amplitude, at x = 0, 1/s."""
+    p = species_parameters(species)
+    X = sp.Matrix([z, phi, w, phi_dot])
+    w_dot, phi_ddot = _plant_field(p)
+    Z = sp.Matrix([w, phi_dot, w_dot, phi_ddot])
+    Y = sp.Matrix([0, 0, 0, trim_rate_amplitude(p["kL"])])
+    return _eigenvalues(averaged_field(Z, Y, X), X, {z: 0, phi: 0, w: 0, phi_dot: 0})
+
+
+@lru_cache(maxsize=None)
+def shooting_trim(species, omega_factor=1.0):
+    """Flapping amplitude U (N*m) whose periodic orbit at w = 0 has zero mean w'.
+
+    The flapping equation with forcing (U/I_F)*cos(Omega*t) and w = 0 is run to
+    its periodic orbit; the mean of w' over one period is then driven to zero
+    by Brent's method.  Hawkmoth gives 0.0042482 N*m, the authors' 0.004242.
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    from hoverfmu.fmus.common import physics
+
+    p = species_parameters(species)
+    coefficients = (p["kd1"], p["kL"], p["kd2"], p["kd3"])
+    omega = 2 * pi * p["f"] * omega_factor
+    period = 2 * pi / omega
+
+    def mean_w_dot(amplitude):
+        def rhs(t, y):
+            force = amplitude / p["I_F"] * np.cos(omega * t)
+            w_dot, phi_ddot = physics.plant_accelerations(0.0, y[0], force, *coefficients)
+            return [phi_ddot, w_dot]
+        y = [0.0, 0.0]
+        for _ in range(30):  # the rate settles onto its periodic orbit in a few periods
+            y = [solve_ivp(rhs, (0, period), [y[0], 0.0], rtol=1e-11, atol=1e-12).y[0, -1], 0.0]
+        return solve_ivp(rhs, (0, period), y, rtol=1e-11, atol=1e-12).y[1, -1] / period
+
+    undamped = trim_rate_amplitude(p["kL"]) * omega * p["I_F"]
+    return brentq(mean_w_dot, 0.5 * undamped, 2.0 * undamped, xtol=1e-12 * undamped)
+
+
+def pid_design_model(species, omega_factor=DESIGN_OMEGA_FACTOR, U_trim=None):
+    """The averaged, linearised plant of the PID design: (A, B, U_trim).
+
+    A (4x4) and B (4x1) at x = 0 and U = U_trim; z(s)/U(s) = -b/(s^2 + a s)
+    with a = -A[2, 2] and b = -B[2].  Hawkmoth defaults to the authors' U_trim.
+    """
+    p = species_parameters(species)
+    if U_trim is None:
+        U_trim = HAWKMOTH_CODE_U_TRIM if species == "hawkmoth" else shooting_trim(species)
+    X = sp.Matrix([z, phi, w, phi_dot])
+    w_dot, phi_ddot = _plant_field(p)
+    Z = sp.Matrix([w, phi_dot, w_dot, phi_ddot])
+    omega = 2 * pi * p["f"] * omega_factor
+    field = averaged_field(Z, sp.Matrix([0, 0, 0, 1 / p["I_F"]]), X, U**2 / (4 * omega**2))
+    point = {z: 0, phi: 0, w: 0, phi_dot: 0, U: U_trim}
+    A = np.array(field.jacobian(X).subs(point).evalf().tolist(), dtype=float)
+    B = np.array(field.diff(U).subs(point).evalf().tolist(), dtype=float).reshape(4, 1)
+    return A, B, U_trim
+
+
+def pid_eigenvalues(species, gains, sign=1.0, **design):
+    """Eigenvalues of the averaged design model closed with U = sign*(kp*e + ki*int(e) + kd*de/dt).
+
+    States (z, phi, w, phi_dot, int(e)); de/dt = w.  1/s.  sign = +1 is the
+    law the simulations use; sign = -1 is the textbook negative feedback
+    u = -C(s)*e applied to this plant, whose gain is negative.
+    """
+    A, B, _ = pid_design_model(species, **design)
+    kp, ki, kd = (sign * g for g in gains)
+    closed = np.zeros((5, 5))
+    closed[:4, :4] = A
+    closed[4, 0] = 1.0  # d/dt int(e) = e = z - z_desired
+    feedback = np.zeros((1, 5))
+    feedback[0, 0], feedback[0, 2], feedback[0, 4] = kp, kd, ki
+    closed[:4, :] += B @ feedback
+    return np.linalg.eigvals(closed)
+
+
+def design_transfer_function(species, **design):
+    """(b, a) of the design plant z(s)/U(s) = -b/(s^2 + a s), as python-control TransferFunction too."""
+    import control
+
+    A, B, _ = pid_design_model(species, **design)
+    a, b = -A[2, 2], -B[2, 0]
+    return b, a, control.tf([-b], [1.0, a, 0.0])

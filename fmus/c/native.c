@@ -1,0 +1,467 @@
+/*
+ * native.c: the back end of the native FMUs (see native.h): storage of the
+ * variables, the Co-Simulation step and Model Exchange around the model's
+ * physics, and the FMU states (copies and serialization of everything the
+ * model holds).
+ */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "native.h"
+#include "physics.h"
+
+/* ---- storage ------------------------------------------------------------------ */
+
+static char *copy_string(const char *text)
+{
+    char *copy = (char *)malloc(strlen(text) + 1);
+
+    if (copy != NULL)
+        strcpy(copy, text);
+    return copy;
+}
+
+static void free_strings(char *s[])
+{
+    size_t k;
+
+    for (k = 0; k < HV_N_VARIABLES; k++) {
+        free(s[k]);
+        s[k] = NULL;
+    }
+}
+
+/* Start values from the table; 0 when out of memory. */
+static int load_starts(HvNative *m)
+{
+    size_t k;
+
+    for (k = 0; k < HV_N_VARIABLES; k++) {
+        const HvVariable *v = &hv_model_info.variables[k];
+        m->r[k] = v->type == HV_REAL ? v->start : 0.0;
+        m->i[k] = v->type == HV_INTEGER ? (fmi2Integer)v->start : 0;
+        m->b[k] = v->type == HV_BOOLEAN ? v->start != 0.0 : fmi2False;
+        if (v->type == HV_STRING && (m->s[k] = copy_string(v->start_string)) == NULL)
+            return 0;
+    }
+    m->time = 0.0;
+    m->initialized = 0;
+    m->samples.start = m->samples.length = 0;
+    if (hv_model_state_size)
+        memset(m->internal, 0, hv_model_state_size);
+    return 1;
+}
+
+int hv_samples_push(HvNative *m, double t, double u)
+{
+    HvSamples *p = &m->samples;
+
+    if (p->start + p->length + 2 > p->capacity) {
+        if (p->start > 0) { /* reuse the dropped front before growing */
+            memmove(p->data, p->data + p->start, p->length * sizeof *p->data);
+            p->start = 0;
+        }
+        if (p->length + 2 > p->capacity) {
+            size_t capacity = p->capacity ? 2 * p->capacity : 64;
+            double *grown = (double *)realloc(p->data, capacity * sizeof *grown);
+            if (grown == NULL)
+                return 0;
+            p->data = grown;
+            p->capacity = capacity;
+        }
+    }
+    p->data[p->start + p->length] = t;
+    p->data[p->start + p->length + 1] = u;
+    p->length += 2;
+    return 1;
+}
+
+void hv_samples_drop(HvNative *m, size_t n)
+{
+    m->samples.start += 2 * n;
+    m->samples.length -= 2 * n;
+}
+
+static void *instantiate(HvInstance *front, fmi2Type type, const char *resource_dir, char *why, size_t size)
+{
+    HvNative *m = (HvNative *)calloc(1, sizeof *m);
+
+    (void)resource_dir;
+    (void)why;
+    (void)size;
+    if (m == NULL)
+        return NULL;
+    m->front = front;
+    m->type = type;
+    m->internal = hv_model_state_size ? calloc(1, hv_model_state_size) : NULL;
+    if ((hv_model_state_size && m->internal == NULL) || !load_starts(m)) {
+        free_strings(m->s);
+        free(m->internal);
+        free(m);
+        return NULL;
+    }
+    return m;
+}
+
+static void free_instance(void *model)
+{
+    HvNative *m = (HvNative *)model;
+
+    free_strings(m->s);
+    free(m->internal);
+    free(m->samples.data);
+    free(m);
+}
+
+static fmi2Status setup_experiment(void *model, fmi2Real start_time)
+{
+    ((HvNative *)model)->time = start_time;
+    return fmi2OK;
+}
+
+static fmi2Status enter_initialization(void *model)
+{
+    (void)model;
+    return fmi2OK;
+}
+
+static fmi2Status exit_initialization(void *model)
+{
+    HvNative *m = (HvNative *)model;
+    fmi2Status status = hv_model_initialize(m);
+
+    if (status != fmi2OK)
+        return status;
+    m->initialized = 1;
+    return hv_model_outputs(m);
+}
+
+static fmi2Status terminate(void *model)
+{
+    (void)model;
+    return fmi2OK;
+}
+
+static fmi2Status reset(void *model)
+{
+    HvNative *m = (HvNative *)model;
+
+    free_strings(m->s);
+    return load_starts(m) ? fmi2OK : hv_log_error(m->front, "fmi2Reset: out of memory");
+}
+
+static int is_derivative(fmi2ValueReference vr)
+{
+    size_t k;
+
+    for (k = 0; k < hv_model_info.n_states; k++)
+        if (hv_model_info.derivatives[k] == vr)
+            return 1;
+    return 0;
+}
+
+static void store_derivatives(HvNative *m)
+{
+    double dx[HV_N_STATES + 1];
+    size_t k;
+
+    hv_model_derivatives(m, dx);
+    for (k = 0; k < hv_model_info.n_states; k++)
+        m->r[hv_model_info.derivatives[k]] = dx[k];
+}
+
+static fmi2Status get(void *model, HvType type, const fmi2ValueReference vr[], size_t nvr, void *values)
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < nvr; k++) {
+        switch (type) {
+        case HV_REAL:
+            if (m->initialized && is_derivative(vr[k]))
+                store_derivatives(m);
+            ((fmi2Real *)values)[k] = m->r[vr[k]];
+            break;
+        case HV_INTEGER: ((fmi2Integer *)values)[k] = m->i[vr[k]]; break;
+        case HV_BOOLEAN: ((fmi2Boolean *)values)[k] = m->b[vr[k]]; break;
+        default: ((fmi2String *)values)[k] = m->s[vr[k]]; break;
+        }
+    }
+    return fmi2OK;
+}
+
+static fmi2Status set(void *model, HvType type, const fmi2ValueReference vr[], size_t nvr, const void *values)
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < nvr; k++) {
+        switch (type) {
+        case HV_REAL: m->r[vr[k]] = ((const fmi2Real *)values)[k]; break;
+        case HV_INTEGER: m->i[vr[k]] = ((const fmi2Integer *)values)[k]; break;
+        case HV_BOOLEAN: m->b[vr[k]] = ((const fmi2Boolean *)values)[k]; break;
+        default: {
+            char *copy = copy_string(((const fmi2String *)values)[k]);
+            if (copy == NULL)
+                return hv_log_error(m->front, "out of memory");
+            free(m->s[vr[k]]);
+            m->s[vr[k]] = copy;
+        }
+        }
+    }
+    return m->initialized ? hv_model_outputs(m) : fmi2OK;
+}
+
+static fmi2Status check_states(HvNative *m)
+{
+    size_t k;
+
+    for (k = 0; k < hv_model_info.n_states; k++)
+        if (!hv_finite(m->r[hv_model_info.states[k]]))
+            return hv_log_error(m->front, "state became non-finite at t = %.9g s", m->time);
+    return fmi2OK;
+}
+
+static fmi2Status do_step(void *model, fmi2Real t, fmi2Real h)
+{
+    HvNative *m = (HvNative *)model;
+    fmi2Status status = hv_model_step(m, t, h);
+
+    if (status != fmi2OK)
+        return status;
+    m->time = t + h;
+    status = check_states(m);
+    return status != fmi2OK ? status : hv_model_outputs(m);
+}
+
+/* ---- FMU states ---------------------------------------------------------------- */
+
+typedef struct {
+    HvNative copy; /* r, i, b, time, initialized; s, internal and samples owned */
+} Snapshot;
+
+/* Deep copy of everything the model holds from source into target (whose own
+   strings, internal block and samples are released first); 0 when out of memory. */
+static int copy_model(HvNative *target, const HvNative *source)
+{
+    size_t k;
+    char *strings[HV_N_VARIABLES];
+    void *internal = NULL;
+    double *samples = NULL;
+
+    memset(strings, 0, sizeof strings);
+    for (k = 0; k < HV_N_VARIABLES; k++)
+        if (source->s[k] != NULL && (strings[k] = copy_string(source->s[k])) == NULL)
+            goto failed;
+    if (hv_model_state_size) {
+        internal = malloc(hv_model_state_size);
+        if (internal == NULL)
+            goto failed;
+        memcpy(internal, source->internal, hv_model_state_size);
+    }
+    if (source->samples.length) {
+        samples = (double *)malloc(source->samples.length * sizeof *samples);
+        if (samples == NULL)
+            goto failed;
+        memcpy(samples, source->samples.data + source->samples.start, source->samples.length * sizeof *samples);
+    }
+    free_strings(target->s);
+    free(target->internal);
+    free(target->samples.data);
+    memcpy(target->r, source->r, sizeof target->r);
+    memcpy(target->i, source->i, sizeof target->i);
+    memcpy(target->b, source->b, sizeof target->b);
+    memcpy(target->s, strings, sizeof strings);
+    target->time = source->time;
+    target->initialized = source->initialized;
+    target->internal = internal;
+    target->samples.data = samples;
+    target->samples.start = 0;
+    target->samples.length = target->samples.capacity = source->samples.length;
+    return 1;
+failed:
+    free_strings(strings);
+    free(internal);
+    return 0;
+}
+
+static fmi2Status save(void *model, void **snapshot)
+{
+    HvNative *m = (HvNative *)model;
+    Snapshot *p = (Snapshot *)calloc(1, sizeof *p);
+
+    if (p == NULL || !copy_model(&p->copy, m)) {
+        free(p);
+        return hv_log_error(m->front, "fmi2GetFMUstate: out of memory");
+    }
+    *snapshot = p;
+    return fmi2OK;
+}
+
+static fmi2Status restore(void *model, void *snapshot)
+{
+    HvNative *m = (HvNative *)model;
+
+    if (!copy_model(m, &((Snapshot *)snapshot)->copy))
+        return hv_log_error(m->front, "fmi2SetFMUstate: out of memory");
+    return fmi2OK;
+}
+
+static void discard(void *model, void *snapshot)
+{
+    Snapshot *p = (Snapshot *)snapshot;
+
+    (void)model;
+    free_strings(p->copy.s);
+    free(p->copy.internal);
+    free(p->copy.samples.data);
+    free(p);
+}
+
+/* Layout: r, i, b arrays, time, initialized, internal block, then per string its
+   length (size_t, (size_t)-1 for none) and bytes, then the samples' count and values. */
+static size_t serialized_size(const HvNative *m)
+{
+    size_t size = sizeof m->r + sizeof m->i + sizeof m->b + sizeof m->time + sizeof m->initialized
+                  + hv_model_state_size + sizeof(size_t) * (HV_N_VARIABLES + 1) + m->samples.length * sizeof(double);
+    size_t k;
+
+    for (k = 0; k < HV_N_VARIABLES; k++)
+        size += m->s[k] != NULL ? strlen(m->s[k]) : 0;
+    return size;
+}
+
+#define PUT(p, what, n) (memcpy(p, what, n), p += (n))
+
+static fmi2Status serialize(void *model, void *snapshot, unsigned char **bytes, size_t *size)
+{
+    const HvNative *m = &((Snapshot *)snapshot)->copy;
+    unsigned char *p;
+    size_t k, length;
+
+    *size = serialized_size(m);
+    *bytes = p = (unsigned char *)malloc(*size);
+    if (p == NULL)
+        return hv_log_error(((HvNative *)model)->front, "fmi2SerializeFMUstate: out of memory");
+    PUT(p, m->r, sizeof m->r);
+    PUT(p, m->i, sizeof m->i);
+    PUT(p, m->b, sizeof m->b);
+    PUT(p, &m->time, sizeof m->time);
+    PUT(p, &m->initialized, sizeof m->initialized);
+    if (hv_model_state_size)
+        PUT(p, m->internal, hv_model_state_size);
+    for (k = 0; k < HV_N_VARIABLES; k++) {
+        length = m->s[k] != NULL ? strlen(m->s[k]) : (size_t)-1;
+        PUT(p, &length, sizeof length);
+        if (m->s[k] != NULL)
+            PUT(p, m->s[k], length);
+    }
+    length = m->samples.length;
+    PUT(p, &length, sizeof length);
+    if (length)
+        PUT(p, m->samples.data + m->samples.start, length * sizeof(double));
+    return fmi2OK;
+}
+
+/* Read n bytes into what, if that many are left. */
+static int take(const unsigned char **p, const unsigned char *end, void *what, size_t n)
+{
+    if ((size_t)(end - *p) < n)
+        return 0;
+    memcpy(what, *p, n);
+    *p += n;
+    return 1;
+}
+
+static fmi2Status deserialize(void *model, const unsigned char *bytes, size_t size, void **snapshot)
+{
+    HvNative *m = (HvNative *)model;
+    const unsigned char *p = bytes, *end = bytes + size;
+    Snapshot *s = (Snapshot *)calloc(1, sizeof *s);
+    size_t k, length;
+    int ok;
+
+    if (s == NULL)
+        return hv_log_error(m->front, "fmi2DeSerializeFMUstate: out of memory");
+    s->copy.internal = hv_model_state_size ? malloc(hv_model_state_size) : NULL;
+    ok = (!hv_model_state_size || s->copy.internal != NULL)
+         && take(&p, end, s->copy.r, sizeof s->copy.r) && take(&p, end, s->copy.i, sizeof s->copy.i)
+         && take(&p, end, s->copy.b, sizeof s->copy.b) && take(&p, end, &s->copy.time, sizeof s->copy.time)
+         && take(&p, end, &s->copy.initialized, sizeof s->copy.initialized)
+         && (!hv_model_state_size || take(&p, end, s->copy.internal, hv_model_state_size));
+    for (k = 0; ok && k < HV_N_VARIABLES; k++) {
+        ok = take(&p, end, &length, sizeof length);
+        if (ok && length != (size_t)-1) {
+            ok = length <= (size_t)(end - p) && (s->copy.s[k] = (char *)malloc(length + 1)) != NULL;
+            if (ok) {
+                memcpy(s->copy.s[k], p, length);
+                s->copy.s[k][length] = '\0';
+                p += length;
+            }
+        }
+    }
+    ok = ok && take(&p, end, &length, sizeof length) && length % 2 == 0 && length / 2 <= HV_MAX_DELAY_SAMPLES + 1
+         && length * sizeof(double) == (size_t)(end - p);
+    if (ok && length) {
+        s->copy.samples.data = (double *)malloc(length * sizeof(double));
+        ok = s->copy.samples.data != NULL && take(&p, end, s->copy.samples.data, length * sizeof(double));
+        s->copy.samples.length = s->copy.samples.capacity = length;
+    }
+    if (!ok) {
+        discard(model, s);
+        return hv_log_error(m->front, "fmi2DeSerializeFMUstate: the state's bytes do not fit this model");
+    }
+    *snapshot = s;
+    return fmi2OK;
+}
+
+/* ---- Model Exchange ------------------------------------------------------------- */
+
+static fmi2Status set_time(void *model, fmi2Real t)
+{
+    HvNative *m = (HvNative *)model;
+
+    m->time = t;
+    return m->initialized ? hv_model_outputs(m) : fmi2OK;
+}
+
+static fmi2Status set_states(void *model, const fmi2Real x[])
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < hv_model_info.n_states; k++)
+        m->r[hv_model_info.states[k]] = x[k];
+    return hv_model_outputs(m);
+}
+
+static fmi2Status get_states(void *model, fmi2Real x[])
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < hv_model_info.n_states; k++)
+        x[k] = m->r[hv_model_info.states[k]];
+    return fmi2OK;
+}
+
+static fmi2Status get_derivatives(void *model, fmi2Real dx[])
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    hv_model_derivatives(m, dx);
+    for (k = 0; k < hv_model_info.n_states; k++)
+        if (!hv_finite(dx[k]))
+            return hv_log_error(m->front, "fmi2GetDerivatives: der(%s) became non-finite at t = %.9g s",
+                                hv_model_info.variables[hv_model_info.states[k]].name, m->time);
+    return fmi2OK;
+}
+
+const HvBackend hv_backend = {
+    instantiate, free_instance, setup_experiment, enter_initialization, exit_initialization, terminate, reset,
+    get, set, do_step, save, restore, discard, serialize, deserialize,
+    set_time, set_states, get_states, get_derivatives,
+};

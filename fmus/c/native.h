@@ -1,0 +1,64 @@
+/*
+ * native.h: the native back end (native.c) and what each native model
+ * implements in its own file (fmus/<model>/<Name>.c: the physics only).
+ *
+ * The model's variables live in arrays indexed by value reference
+ * (model_interface.h names them VR_<name>); REAL(m, name) and friends read
+ * and write them.  Its internal state (what is not an FMI variable) is a
+ * struct of the model's own, hv_model_state_size bytes at m->internal, plus
+ * at most one growable list of numbers, m->samples.  native.c copies and
+ * serializes both for the FMU states, so a model has no state code at all.
+ */
+
+#ifndef HOVERFMU_NATIVE_H
+#define HOVERFMU_NATIVE_H
+
+#include "front.h"
+#include "model_interface.h"
+
+typedef struct {
+    double *data;   /* data[start .. start + length) in use */
+    size_t start, length, capacity;
+} HvSamples;
+
+typedef struct {
+    HvInstance *front;
+    fmi2Type type;          /* fmi2ModelExchange or fmi2CoSimulation */
+    fmi2Real r[HV_N_VARIABLES];
+    fmi2Integer i[HV_N_VARIABLES];
+    fmi2Boolean b[HV_N_VARIABLES];
+    char *s[HV_N_VARIABLES];
+    double time;
+    int initialized;
+    void *internal;
+    HvSamples samples;
+} HvNative;
+
+#define REAL(m, name) ((m)->r[VR_##name])
+#define INTEGER(m, name) ((m)->i[VR_##name])
+#define BOOLEAN(m, name) ((m)->b[VR_##name])
+#define STRING(m, name) ((m)->s[VR_##name])
+
+/* ---- implemented by each model -------------------------------------------- */
+
+extern const size_t hv_model_state_size;
+/* End of the initialization: set the internal state from the parameters. */
+fmi2Status hv_model_initialize(HvNative *m);
+/* Co-Simulation: advance over [t, t + h]. */
+fmi2Status hv_model_step(HvNative *m, double t, double h);
+/* The outputs at m->time (Co-Simulation: for the coming step; Model Exchange: instantaneous). */
+fmi2Status hv_model_outputs(HvNative *m);
+/* Model Exchange: the derivatives of the states (hv_model_info.states) at m->time. */
+void hv_model_derivatives(HvNative *m, double dx[]);
+
+/* ---- services of native.c for the models ----------------------------------- */
+
+/* Append (t, u) to m->samples; 0 when out of memory. */
+int hv_samples_push(HvNative *m, double t, double u);
+/* Drop the first n pairs. */
+void hv_samples_drop(HvNative *m, size_t n);
+#define HV_SAMPLE_T(m, k) ((m)->samples.data[(m)->samples.start + 2 * (k)])
+#define HV_SAMPLE_U(m, k) ((m)->samples.data[(m)->samples.start + 2 * (k) + 1])
+#define HV_SAMPLE_COUNT(m) ((m)->samples.length / 2)
+
+#endif

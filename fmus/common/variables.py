@@ -1,0 +1,154 @@
+"""The variable table of an FMU, declared once per model and read by everything else.
+
+Each model file declares ``VARIABLES``, a tuple of :class:`Var`.  From it come
+the pythonfmu registrations (``fmus/common/fmi.py``), both kinds' model
+descriptions (``fmus/description.py``), the C table the native FMUs and the
+FMI front are compiled with (``fmus/interface_c.py``), the readmes' variable
+tables (``fmus/docs.py``) and the scenario layer's parameter checks.  The value
+checks here have twins in C (``fmus/c/front.c``) that must say the same thing;
+``tests/test_interface.py`` holds the two to the same messages.
+
+Pure Python (``math`` only): FMUs carry this file.
+"""
+
+from math import isfinite
+from typing import NamedTuple
+
+UNITS = {
+    # name: exponents of the SI base units (FMI 2.0 BaseUnit attributes)
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "m2": {"m": 2},
+    "s": {"s": 1},
+    "Hz": {"s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "rad/s3": {"rad": 1, "s": -3},
+    "1/rad": {"rad": -1},
+    "m/rad2": {"m": 1, "rad": -2},
+    "1/m": {"m": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/s": {"kg": 1, "m": 1, "s": -3},
+    "N.s": {"kg": 1, "m": 1, "s": -1},
+    "m.s": {"m": 1, "s": 1},
+}
+
+CAUSALITIES = ("parameter", "input", "output", "local")
+CHECKS = ("> 0", ">= 0")
+
+
+class Var(NamedTuple):
+    """One FMI variable.
+
+    ``causality`` is one of :data:`CAUSALITIES`; the Python type of ``start``
+    selects the FMI type (float: Real, bool: Boolean, int: Integer, str:
+    String).  ``unit`` is a key of :data:`UNITS` or None.
+
+    ``check`` (parameters): ``"> 0"``, ``">= 0"`` or a tuple of the allowed
+    strings; every Real must also be finite.  A value that fails is refused
+    when it is set, and the old value stays.
+
+    ``depends`` (outputs): the inputs, and for Model Exchange the continuous
+    states, that the output depends on at the same instant (the model
+    description's ModelStructure).  An output that depends on no input
+    cannot close an algebraic loop.
+    """
+
+    name: str
+    causality: str
+    start: object
+    unit: str | None
+    description: str
+    check: object = None
+    depends: tuple = ()
+
+
+class State(NamedTuple):
+    """A continuous state of the Model Exchange interface (native FMUs).
+
+    ``name`` is a Real output or local of ``VARIABLES``; the FMU adds the local
+    ``der(name)`` with unit ``derivative_unit``.
+    """
+
+    name: str
+    derivative_unit: str | None
+
+
+FMI_TYPES = {bool: "Boolean", int: "Integer", float: "Real", str: "String"}
+
+
+def fmi_type(var):
+    """'Real', 'Integer', 'Boolean' or 'String' from the type of ``var.start``."""
+    return FMI_TYPES[type(var.start)]
+
+
+def short_real(value):
+    """A float as the shortest '%g' text that reads back as the same number ('nan', 'inf', '-inf').
+
+    The C front formats numbers in messages the same way, so both kinds of FMU
+    say the same thing.
+    """
+    if value != value:
+        return "nan"
+    if not isfinite(value):
+        return "inf" if value > 0 else "-inf"
+    for digits in range(1, 18):
+        text = f"{value:.{digits}g}"
+        if float(text) == value:
+            return text
+    return f"{value:.17g}"
+
+
+def value_error(var, value):
+    """Why ``value`` may not be given to ``var`` (one line), or None when it may."""
+    kind = fmi_type(var)
+    unit = f" {var.unit}" if var.unit else ""
+    if kind == "Real":
+        if not isfinite(value):
+            return f"{var.name} = {short_real(value)} is not finite"
+        if var.check == "> 0" and not value > 0.0:
+            return f"{var.name} = {short_real(value)}{unit} must be > 0"
+        if var.check == ">= 0" and not value >= 0.0:
+            return f"{var.name} = {short_real(value)}{unit} must be >= 0"
+    elif kind == "Integer":
+        if var.check == "> 0" and not value > 0:
+            return f"{var.name} = {value} must be > 0"
+        if var.check == ">= 0" and not value >= 0:
+            return f"{var.name} = {value} must be >= 0"
+    elif kind == "String" and isinstance(var.check, tuple) and value not in var.check:
+        return f"{var.name} = '{value}' must be one of {', '.join(var.check)}"
+    return None
+
+
+def check_table(variables, states=()):
+    """Raise ValueError if a model's table is inconsistent (names, causalities, checks, dependencies)."""
+    names = [v.name for v in variables]
+    if len(set(names)) != len(names):
+        raise ValueError(f"duplicate variable names in {names}")
+    by_name = dict(zip(names, variables))
+    state_names = {s.name for s in states}
+    for var in variables:
+        if var.causality not in CAUSALITIES:
+            raise ValueError(f"{var.name}: causality {var.causality!r}")
+        if var.unit is not None and var.unit not in UNITS:
+            raise ValueError(f"{var.name}: unknown unit {var.unit!r}")
+        if var.check is not None and var.check not in CHECKS and not isinstance(var.check, tuple):
+            raise ValueError(f"{var.name}: check {var.check!r}")
+        if var.check is not None and var.causality != "parameter":
+            raise ValueError(f"{var.name}: only parameters are checked")
+        for name in var.depends:
+            known = by_name.get(name)
+            if known is None or not (known.causality == "input" or name in state_names):
+                raise ValueError(f"{var.name} depends on {name!r}, which is neither an input nor a state")
+        if var.depends and var.causality != "output":
+            raise ValueError(f"{var.name}: only outputs declare dependencies")
+    for state in states:
+        var = by_name.get(state.name)
+        if var is None or fmi_type(var) != "Real" or var.causality not in ("output", "local"):
+            raise ValueError(f"state {state.name!r} must be a Real output or local")
+        if state.derivative_unit is not None and state.derivative_unit not in UNITS:
+            raise ValueError(f"der({state.name}): unknown unit {state.derivative_unit!r}")
