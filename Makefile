@@ -20,7 +20,7 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/hoverfmu build --out $(OUT)/fmus
 	$(BIN)/hoverfmu run --species hawkmoth --controller es --objective z2 --w0 0.2 --t-end 10 \
-		--fmu-dir $(OUT)/fmus --out $(OUT)/demo
+		--fmu-dir $(OUT)/fmus --plot --out $(OUT)/demo
 	@echo "demo: $(OUT)/demo/trace.csv, $(OUT)/demo/summary.json, $(OUT)/demo/plot.png"
 
 test: $(STAMP)

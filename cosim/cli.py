@@ -71,6 +71,11 @@ def _scenario_options(parser):
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
+def _native_option(parser):
+    parser.add_argument("--native", action="store_true", default=None,
+                        help="the native (C) FMUs instead of the pythonfmu ones")
+
+
 def _positive_integer(text):
     value = _integer(text)
     if value < 1:
@@ -84,22 +89,30 @@ def _cluster_options(parser):
                        help="worker processes of a local Dask cluster (default: one per core)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster, e.g. tcp://host:8786")
     parser.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(parser)
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
 def _make_parser():
     parser = _Parser(prog="hoverfmu", description="Natural extremum-seeking hover as FMI co-simulation.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    build = commands.add_parser("build", help="build the three FMUs")
+    build = commands.add_parser("build", help="build the three FMUs (pythonfmu kind, or --native)")
+    build.add_argument("--native", action="store_true", help="native C FMUs: Co-Simulation and Model Exchange, "
+                       "linux64, win64 (with mingw-w64) and sources")
+    build.add_argument("--blocks", action="store_true", help="also TransportDelay and GaussianNoise")
     build.add_argument("--out", required=True, type=Path)
     run = commands.add_parser("run", help="co-simulate a scenario with the FMUs")
     _scenario_options(run)
     run.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(run)
+    run.add_argument("--plot", action="store_true", help="also write plot.png (matplotlib: about 0.5 s more)")
     reference = commands.add_parser("reference", help="solve a scenario with the monolithic reference solver")
     _scenario_options(reference)
+    reference.add_argument("--plot", action="store_true", help="also write plot.png")
     commands.add_parser("species", help="print the species table with sources")
     reproduce = commands.add_parser("reproduce", help="regenerate the paper's tables and figures, ours beside theirs")
-    reproduce.add_argument("--quick", action="store_true", help="small optimiser budget (<= 10 min on 2 cores)")
+    reproduce.add_argument("--quick", action="store_true",
+                           help="small optimiser budget and study grids (docs/reproduce.md gives the time)")
     _cluster_options(reproduce)
     sweep = commands.add_parser("sweep", help="run a grid of scenarios on Dask, resumable")
     sweep.add_argument("sweep_file", metavar="SWEEP.toml", help="[base] scenario options and [grid] lists")
@@ -131,21 +144,24 @@ def _verification_commands(commands):
     which.add_argument("--scenario", action="extend", nargs="+", metavar="NAME",
                        help="stored traces by name (one or more; repeatable)")
     which.add_argument("--all", action="store_true", help="every stored trace")
-    verify.add_argument("--step", type=_number, help="communication step, s (default 2e-3)")
+    verify.add_argument("--step", type=_number,
+                        help="communication step, s (default: each controller's, 2e-3 ES and open loop, 2.5e-4 PID)")
     verify.add_argument("--convergence", action="store_true",
                         help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
                              "hawkmoth_es_z2_w0_0.2)")
     verify.add_argument("--traces", type=Path, help="folder of stored traces (default: the repository's traces/)")
     verify.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(verify)
     ssp = commands.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs included)")
     _scenario_options(ssp)
     ssp.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(ssp)
 
 
 def _scenario(args):
-    options = {name: getattr(args, name) for name in (
+    options = {name: getattr(args, name, None) for name in (
         "species", "coefficients", "controller", "objective", "pid_gains", "w0", "t_end", "step",
-        "delay", "noise_var", "seed", "record_every", "wiring")}
+        "delay", "noise_var", "seed", "record_every", "wiring", "native")}
     params = dict(args.param)
     if args.scenario:
         return load_scenario(args.scenario, params=params, **options)
@@ -189,7 +205,7 @@ def _run(args, solver):
         raise UsageError(str(error)) from None
     summary["scenario"] = scenario.to_dict()
     summary["solver"] = solver
-    write_run(args.out, result, summary, _title(scenario, solver), scenario.setup.frequency)
+    write_run(args.out, result, summary, _title(scenario, solver), scenario.setup.frequency, args.plot)
     print(f"{solver}: {summary['status']}, final z = {summary['final_z']:.6g} m, "
           f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s -> {args.out}")
     if summary["status"] != "ok":
@@ -200,8 +216,12 @@ def _run(args, solver):
 
 def _build(args):
     from hoverfmu.fmus.build import build_all_isolated
+    from hoverfmu.fmus.models import ALL_MODELS, MODELS
 
-    for name, path in build_all_isolated(args.out).items():
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    names = tuple(ALL_MODELS if args.blocks else MODELS)
+    for name, path in build_all_isolated(args.out, names, "native" if args.native else "pythonfmu").items():
         print(f"{name}: {path}")
     return 0
 
@@ -224,12 +244,15 @@ def _species(_args):
     return 0
 
 
-def _cluster_inputs(args):
-    """FMU bytes for the cluster (built into the cache on first use); bad --fmu-dir is exit 2."""
+def _cluster_inputs(args, natives=None):
+    """FMU bytes for the cluster, of each kind in ``natives`` (default: --native's), built into the cache on
+    first use; --fmu-dir holds the FMUs of --native's kind.  A bad --fmu-dir is exit 2."""
     from hoverfmu.cosim.studies.dask_runner import read_fmus
 
+    first = bool(args.native)
+    natives = sorted(set(natives or ()) | {first}, key=lambda native: native != first)
     try:
-        return read_fmus(args.fmu_dir)
+        return read_fmus(args.fmu_dir, tuple("native" if n else "pythonfmu" for n in natives))
     except FileNotFoundError as error:
         raise UsageError(str(error)) from None
 
@@ -239,8 +262,8 @@ def _sweep(args):
     from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
 
     try:
-        sweep = load_sweep(args.sweep_file)
-        files = _cluster_inputs(args)
+        sweep = load_sweep(args.sweep_file, {"native": True} if args.native else None)
+        files = _cluster_inputs(args, {scenario.native for _, scenario in sweep.runs})
         fmu_hash = content_hash(files)
         ResultStore(args.out).check(fmu_hash)
         with open_client(args.workers, args.scheduler) as client:
@@ -270,7 +293,7 @@ def _tune_pid(args):
         with open_client(args.workers, args.scheduler) as client:
             fmu_hash = ship_fmus(client, files)
             result = tune_pid(client, fmu_hash, args.species, args.w0, args.popsize, args.maxiter, args.seed,
-                              args.t_end, args.step, progress=True)
+                              args.t_end, args.step, progress=True, native=bool(args.native))
     except ClusterError as error:
         raise UsageError(str(error)) from None
     write_tuning(args.out, result)
@@ -291,7 +314,7 @@ def _tune_pid(args):
 
 
 def _regenerate_traces(args):
-    from hoverfmu.cosim.verification.traces import CATALOG, TRACES_DIR, regenerate
+    from hoverfmu.cosim.verification.traces import CATALOG, TRACES_DIR, in_checkout, regenerate
 
     names = args.trace or list(CATALOG)
     unknown = [name for name in names if name not in CATALOG]
@@ -299,6 +322,8 @@ def _regenerate_traces(args):
         raise UsageError(f"unknown trace {unknown[0]!r}; choose from {', '.join(CATALOG)}")
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.out is None and not in_checkout():
+        raise UsageError(f"the stored traces are installed package data ({TRACES_DIR}): give --out DIR")
     regenerate(names, args.out or TRACES_DIR, args.workers)
     return 0
 
@@ -322,16 +347,17 @@ def _verify(args):
             verify.grid_ratio(step)
         for name in names:
             verify.load(name, folder)
-        fmu_paths(args.fmu_dir)  # a missing --fmu-dir is bad input, before any run
+        native = bool(args.native)
+        fmu_paths(args.fmu_dir, native=native)  # a missing --fmu-dir is bad input, before any run
         if args.convergence:
             for name in names:
                 print(verify.convergence_table(name, verify.convergence(name, step, folder=folder,
-                                                                         fmu_dir=args.fmu_dir)))
+                                                                         fmu_dir=args.fmu_dir, native=native)))
             return 0
-        results = verify.verify(names, step, folder, args.fmu_dir)
+        results = verify.verify(names, step, folder, args.fmu_dir, native)
     except (verify.VerifyError, FileNotFoundError) as error:
         raise UsageError(str(error)) from None
-    print(verify.table(results, step))
+    print(verify.table(results, step, "native" if args.native else "pythonfmu"))
     return 0 if verify.all_passed(results) else 1
 
 
@@ -345,15 +371,16 @@ def _export_ssp(args):
     scenario = _scenario(args)
     needed = models_needed(scenario)  # ScenarioError for a block without an FMU
     try:
-        paths = fmu_paths(args.fmu_dir)
+        paths = fmu_paths(args.fmu_dir, native=scenario.native)
         blocks = tuple(m for m in needed if m in BLOCKS)
         if blocks:  # from --fmu-dir when it has them, else built into the cache on demand
             here = args.fmu_dir and all((args.fmu_dir / f"{m}.fmu").is_file() for m in blocks)
-            paths.update(fmu_paths(args.fmu_dir if here else None, blocks))
+            paths.update(fmu_paths(args.fmu_dir if here else None, blocks, native=scenario.native))
     except FileNotFoundError as error:
         raise UsageError(str(error)) from None
     export_ssp(scenario, args.out, paths)
-    print(f"{args.out}: SSP 1.0 with {', '.join(needed)}, {scenario.t_end:g} s at step {scenario.step:g} s")
+    print(f"{args.out}: SSP 1.0 with {', '.join(needed)} ({'native' if scenario.native else 'pythonfmu'} FMUs), "
+          f"{scenario.t_end:g} s at step {scenario.step:g} s")
     return 0
 
 

@@ -42,7 +42,7 @@ def test_malformed_scenario_file(tmp_path, capsys, content):
 
 def test_run_writes_trace_summary_and_plot(tmp_path, fmu_dir):
     out = tmp_path / "run"
-    assert main(["run", "--t-end", "1", "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 0
+    assert main(["run", "--t-end", "1", "--plot", "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 0
     columns, data = read_trace(out / "trace.csv")
     assert columns[:6] == ["time", "z", "w", "phi", "phi_dot", "w_dot"] and "tau" in columns
     assert data.shape == (501, len(columns)) and data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(1.0)

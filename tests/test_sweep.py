@@ -184,7 +184,7 @@ def test_small_sweep_on_two_workers(tmp_path, client, fmu_hash, fmu_dir):
 
 def test_fmus_reach_the_workers_byte_for_byte(client, fmu_hash, fmu_dir):
     def worker_hash(h):
-        return content_hash({p.name: p.read_bytes() for p in worker_fmu_dir(h).iterdir()})
+        return content_hash({f"pythonfmu/{p.name}": p.read_bytes() for p in worker_fmu_dir(h).iterdir()})
     hashes = {client.submit(worker_hash, fmu_hash, pure=False, workers=[w]).result()
               for w in client.scheduler_info()["workers"]}
     assert hashes == {content_hash(read_fmus(fmu_dir))} == {fmu_hash}
@@ -370,14 +370,17 @@ def test_fmu_plugin_writes_the_files_once_and_refuses_another_runtime(tmp_path):
 
     from hoverfmu.cosim.studies.dask_runner import FmuPlugin
 
-    files = {"A.fmu": b"one", "B.fmu": b"two"}
+    files = {"pythonfmu/A.fmu": b"one", "pythonfmu/B.fmu": b"two", "native/A.fmu": b"three"}
     plugin = FmuPlugin(files)
     worker = SimpleNamespace(address="tcp://w:1", local_directory=str(tmp_path))
     plugin.setup(worker)
     plugin.setup(worker)  # a second set-up (a re-registration) finds them there
     folder = tmp_path / f"hoverfmu-fmus-{content_hash(files)}"
-    assert {p.name: p.read_bytes() for p in folder.iterdir()} == files
+    assert {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*.fmu")} == files
     assert [p.name for p in tmp_path.iterdir()] == [folder.name]  # no staging folder left
     plugin.needs = ("3.99", "linux", "x86_64")
     with pytest.raises(RuntimeError, match="the FMUs need Python 3.99"):
         plugin.setup(SimpleNamespace(address="tcp://w:2", local_directory=str(tmp_path / "other")))
+    native_only = FmuPlugin({"native/A.fmu": b"three"})
+    native_only.needs = ("3.99", "linux", "x86_64")
+    native_only.setup(SimpleNamespace(address="tcp://w:3", local_directory=str(tmp_path / "native")))  # no Python needed

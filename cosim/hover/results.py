@@ -85,9 +85,10 @@ def write_plot(path, result, title, frequency=None):
     plt.close(figure)
 
 
-def write_run(out_dir, result, summary, title, frequency=None):
-    """trace.csv, summary.json and plot.png of one run into ``out_dir``."""
+def write_run(out_dir, result, summary, title, frequency=None, plot=True):
+    """trace.csv, summary.json and (with ``plot``) plot.png of one run into ``out_dir``."""
     out_dir = Path(out_dir)
     write_trace(out_dir / "trace.csv", result.columns, result.data)
     write_json(out_dir / "summary.json", summary)
-    write_plot(out_dir / "plot.png", result, title, frequency)
+    if plot:
+        write_plot(out_dir / "plot.png", result, title, frequency)

@@ -27,7 +27,7 @@ from pathlib import Path
 from distributed import Client, LocalCluster, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from hoverfmu.cosim.hover.fmu_store import fmu_paths
+from hoverfmu.cosim.hover.fmu_store import fmu_paths, kind_name
 
 CONNECT_TIMEOUT_S = 20
 """How long to wait for a scheduler at --scheduler, and for its first worker, s."""
@@ -83,9 +83,14 @@ def _wait_for_a_worker(client, scheduler):
 
 # --- FMUs to the workers ------------------------------------------------------
 
-def read_fmus(fmu_dir=None):
-    """{file name: bytes} of the three FMUs (``fmu_dir`` None: the build cache, built on first use)."""
-    return {path.name: path.read_bytes() for path in fmu_paths(fmu_dir).values()}
+def read_fmus(fmu_dir=None, kinds=("pythonfmu",)):
+    """{"<kind>/<name>.fmu": bytes} of the three FMUs of each kind (``fmu_dir``: the folder of the first
+    kind's; the others, and without ``fmu_dir`` all, from the build cache, built on first use)."""
+    files = {}
+    for i, kind in enumerate(kinds):
+        paths = fmu_paths(fmu_dir if i == 0 else None, native=kind == "native")
+        files.update({f"{kind}/{path.name}": path.read_bytes() for path in paths.values()})
+    return files
 
 
 def content_hash(files):
@@ -118,9 +123,10 @@ class FmuPlugin(WorkerPlugin):
         self.files = files
         self.fmu_hash = content_hash(files)
         self.needs = _runtime()
+        self.needs_python = any(name.startswith("pythonfmu/") for name in files)  # native FMUs need none
 
     def setup(self, worker):
-        if _runtime() != self.needs:
+        if self.needs_python and _runtime() != self.needs:
             raise RuntimeError(f"worker {worker.address} runs Python %s on %s %s; the FMUs need Python %s on %s %s"
                                % (*_runtime(), *self.needs))
         import hoverfmu.cosim.hover.api  # noqa: F401  warm the worker: the first run then costs what a run costs
@@ -132,6 +138,7 @@ class FmuPlugin(WorkerPlugin):
         staging = Path(tempfile.mkdtemp(prefix=".fmus-", dir=worker.local_directory))
         try:
             for name, data in self.files.items():
+                (staging / name).parent.mkdir(parents=True, exist_ok=True)
                 (staging / name).write_bytes(data)
             os.replace(staging, folder)
         except OSError:
@@ -151,11 +158,12 @@ def ship_fmus(client, files):
     return plugin.fmu_hash
 
 
-def worker_fmu_dir(fmu_hash):
-    """On a worker: the folder where :class:`FmuPlugin` put the FMUs named by ``fmu_hash``."""
-    folder = Path(get_worker().local_directory) / _folder_name(fmu_hash)
+def worker_fmu_dir(fmu_hash, native=False):
+    """On a worker: the folder where :class:`FmuPlugin` put the FMUs of one kind named by ``fmu_hash``."""
+    folder = Path(get_worker().local_directory) / _folder_name(fmu_hash) / kind_name(native)
     if not folder.is_dir():
-        raise RuntimeError(f"FMUs {fmu_hash} are not on worker {get_worker().address} (plugin not registered)")
+        raise RuntimeError(f"{kind_name(native)} FMUs {fmu_hash} are not on worker {get_worker().address} "
+                           "(plugin not registered, or that kind not shipped)")
     return folder
 
 

@@ -48,7 +48,7 @@ from hoverfmu.cosim.hover.results import atomic_path, write_json, write_trace
 from hoverfmu.cosim.hover.scenario import Scenario, ScenarioError, read_toml
 
 OPTIONS = tuple(f.name for f in fields(Scenario))
-FLOAT_OPTIONS = ("w0", "t_end", "step", "delay", "noise_var")
+FLOAT_OPTIONS = ("w0", "t_end", "step", "delay", "noise_var")  # native stays a bool
 INPUT_COLUMNS = tuple(name for name in OPTIONS if name != "params")
 METRIC_COLUMNS = ("final_z", "peak_z", "overshoot_pct", "settling_time_s", "flap_amplitude_rad", "steps",
                   "wall_time_s")
@@ -78,11 +78,12 @@ class Sweep:
         return [name for name, _ in _axes(self.grid)]
 
 
-def load_sweep(path):
+def load_sweep(path, base_overrides=None):
     """Read and fully validate a sweep file; raise :class:`SweepError` (one line) if it is bad.
 
     Every grid point is built as a :class:`Scenario`, so an invalid value
-    anywhere in the grid is reported before anything runs.
+    anywhere in the grid is reported before anything runs.  ``base_overrides``
+    (command-line options, e.g. {"native": True}) replace the [base] values.
     """
     table = _read_toml(path)
     unknown = sorted(set(table) - {"base", "grid"})
@@ -91,6 +92,7 @@ def load_sweep(path):
     base, grid = table.get("base", {}), table.get("grid")
     if not isinstance(base, dict):
         raise SweepError(f"[base] in {path} must be a table")
+    base = {**base, **(base_overrides or {})}
     _check_names(path, "base", base)
     _check_grid(path, grid)
     runs, seen, count = [], set(), 0
@@ -202,7 +204,8 @@ def run_task(options, fmu_hash, keep_trace):
         from distributed import get_worker
 
         worker = get_worker().address
-        result, summary = run(Scenario(**options), worker_fmu_dir(fmu_hash))
+        scenario = Scenario(**options)
+        result, summary = run(scenario, worker_fmu_dir(fmu_hash, scenario.native))
         if keep_trace:
             trace = (list(result.columns), result.data)
     except Exception as error:

@@ -51,10 +51,11 @@ CHECK_T_END = 20.0
 (the paper's tab:ES_optimal_PID_disturbance runs)."""
 
 
-def pid_scenario(species, w0, t_end, step, gains):
+def pid_scenario(species, w0, t_end, step, gains, native=False):
     """The PID scenario with gains (kp, ki, kd); ``step`` None: the scenario's default for the PID."""
     return Scenario(species=species, controller="pid", w0=w0, t_end=t_end, **({} if step is None else {"step": step}),
-                    params={f"controller.{name}": float(value) for name, value in zip(GAIN_NAMES, gains)})
+                    params={f"controller.{name}": float(value) for name, value in zip(GAIN_NAMES, gains)},
+                    native=native)
 
 
 def failure_cost(t_end, step, failed_at=None):
@@ -82,14 +83,16 @@ class PidCost:
     t_end: float
     step: float
     fmu_hash: str
+    native: bool = False
 
     def __call__(self, gains):
         from hoverfmu.cosim.studies.dask_runner import worker_fmu_dir
         from hoverfmu.cosim.master.execution import simulate
         from hoverfmu.cosim.hover.fmu_store import fmu_paths
         try:
-            setup = pid_scenario(self.species, self.w0, self.t_end, self.step, gains).setup
-            result = simulate(setup.system, fmu_paths(worker_fmu_dir(self.fmu_hash)), self.step, self.t_end)
+            setup = pid_scenario(self.species, self.w0, self.t_end, self.step, gains, self.native).setup
+            result = simulate(setup.system, fmu_paths(worker_fmu_dir(self.fmu_hash, self.native)), self.step,
+                              self.t_end)
         except Exception:  # an FMU rejected its set-up: a failed simulation
             return failure_cost(self.t_end, self.step, 0.0)
         if result.status != "ok":
@@ -131,7 +134,7 @@ def paper_gains(species, w0):
 
 
 def tune_pid(client, fmu_hash, species, w0=0.2, popsize=15, maxiter=30, seed=0, t_end=10.0,
-             step=None, check_t_end=CHECK_T_END, progress=False):
+             step=None, check_t_end=CHECK_T_END, progress=False, native=False):
     """Tune (kp, ki, kd) for ``species`` at initial velocity ``w0`` (m/s); return a :class:`TuningResult`.
 
     Population = popsize x 3 candidates, evaluated once initially and once per
@@ -143,7 +146,7 @@ def tune_pid(client, fmu_hash, species, w0=0.2, popsize=15, maxiter=30, seed=0, 
 
     started = time.perf_counter()
     step = pid_scenario(species, w0, t_end, step, paper.GA_BOUNDS[0]).step  # validates, before any work
-    cost = PidCost(species, float(w0), float(t_end), float(step), fmu_hash)
+    cost = PidCost(species, float(w0), float(t_end), float(step), fmu_hash, native)
     bar = _generation_bar(maxiter + 1, failure_cost(t_end, step), progress)
     mapper = ClientMap(client, bar.after_call)
     try:
@@ -152,7 +155,7 @@ def tune_pid(client, fmu_hash, species, w0=0.2, popsize=15, maxiter=30, seed=0, 
     finally:
         bar.close()
     settings = dict(species=species, w0=float(w0), popsize=popsize, maxiter=maxiter, seed=seed, t_end=float(t_end),
-                    step=float(step), bounds=paper.GA_BOUNDS, population=len(mapper.calls[0][0]))
+                    step=float(step), bounds=paper.GA_BOUNDS, population=len(mapper.calls[0][0]), native=native)
     result = TuningResult(settings, tuple(float(g) for g in found.x), float(found.fun), int(found.nfev),
                           int(found.nit), str(found.message), failure_cost(t_end, step))
     result.evaluations, result.history = _logs(mapper.calls, result.failure_cost)
@@ -202,7 +205,8 @@ def _checks(client, cost, found, published, t_end):
 
     cases = {"found": found, **({"paper": published} if published is not None else {})}
     futures = {name: (client.submit(cost, np.array(gains), pure=False),
-                      client.submit(run_task, canonical(pid_scenario(cost.species, cost.w0, t_end, cost.step, gains)),
+                      client.submit(run_task, canonical(pid_scenario(cost.species, cost.w0, t_end, cost.step, gains,
+                                                                     cost.native)),
                                     cost.fmu_hash, False, pure=False))
                for name, gains in cases.items()}
     checks = {}

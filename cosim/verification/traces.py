@@ -34,6 +34,11 @@ from hoverfmu.fmus.common.species import SPECIES
 
 TRACES_DIR = Path(next(iter(hoverfmu.traces.__path__)))
 """The stored traces: the package data hoverfmu.traces (the repository's traces/ in a checkout)."""
+
+
+def in_checkout():
+    """True when the traces are the repository's folder (not an installed copy)."""
+    return (TRACES_DIR.parent / "pyproject.toml").is_file()
 GRID = 1e-3
 """Sampling interval of the stored traces, s: 1 ms serves the default step
 (2 ms, every other row) and the convergence study down to any step dividing it."""

@@ -121,12 +121,13 @@ class Diverged(Exception):
     """The co-simulation of a stored scenario diverged (its message names the time)."""
 
 
-def cosimulate(trace, step, fmu_dir=None):
-    """(t, z, w) of the co-simulation of a trace's scenario at ``step``, on the common grid."""
+def cosimulate(trace, step, fmu_dir=None, native=False):
+    """(t, z, w) of the co-simulation of a trace's scenario at ``step`` (``native``: the native FMUs),
+    on the common grid."""
     from hoverfmu.cosim.hover.api import run
 
     every, _ = grid_ratio(step)
-    scenario = trace.scenario.with_options(step=step, record_every=every)
+    scenario = trace.scenario.with_options(step=step, record_every=every, native=native)
     result, summary = run(scenario, fmu_dir)
     if summary["status"] != "ok":
         raise Diverged(summary["message"])
@@ -145,24 +146,24 @@ def default_step(trace):
     return DEFAULT_STEPS[trace.scenario.controller]
 
 
-def verify_one(trace, step, fmu_dir=None):
+def verify_one(trace, step, fmu_dir=None, native=False):
     """(name, checks, note) of one stored trace; a diverged run fails every check.
 
     ``step`` None: the default step of the trace's controller."""
     step = default_step(trace) if step is None else step
     try:
-        return trace.name, compare(trace, *cosimulate(trace, step, fmu_dir)), ""
+        return trace.name, compare(trace, *cosimulate(trace, step, fmu_dir, native)), ""
     except Diverged as error:
         return trace.name, failed_checks(), f"co-simulation diverged: {error}"
 
 
-def verify(names, step, folder=TRACES_DIR, fmu_dir=None):
+def verify(names, step, folder=TRACES_DIR, fmu_dir=None, native=False):
     """[(name, [Check, ...], note)] for the stored traces ``names`` at communication step ``step``
-    (None: each at its controller's default step)."""
+    (None: each at its controller's default step), with the ``native`` or the pythonfmu FMUs."""
     if step is not None:
         grid_ratio(step)  # reject a bad step before any run
     traces = [load(name, folder) for name in names]
-    return [verify_one(trace, step, fmu_dir) for trace in traces]
+    return [verify_one(trace, step, fmu_dir, native) for trace in traces]
 
 
 def load(name, folder=TRACES_DIR):
@@ -178,11 +179,11 @@ def _cell(check):
     return f"{text:>18}{' ' if check.passed else '!'}"
 
 
-def table(results, step):
+def table(results, step, kind="pythonfmu"):
     """The verification table as text: one row per scenario, error/tolerance per metric ('!' fails)."""
     width = max([len(name) for name, _, _ in results] + [8])
     at = "the default steps (2e-3 s ES and open loop, 2.5e-4 s PID)" if step is None else f"step {step:g} s"
-    lines = [f"verify at {at} against the stored traces; each cell: error / tolerance "
+    lines = [f"verify ({kind} FMUs) at {at} against the stored traces; each cell: error / tolerance "
              "(units of the signal: m, m/s, percentage points, s), '!' marks a failure",
              TOLERANCE_TEXT,
              f"{'scenario':<{width}}  " + " ".join(f"{m:>18} " for m in METRICS) + "  result"]
@@ -201,7 +202,7 @@ def all_passed(results):
 
 # --- convergence -----------------------------------------------------------------
 
-def convergence(name, step, levels=4, folder=TRACES_DIR, fmu_dir=None):
+def convergence(name, step, levels=4, folder=TRACES_DIR, fmu_dir=None, native=False):
     """[(h, max|dz|, RMS dz, max|dw|)] at h = step, step/2, ... (``levels`` steps).
 
     All runs are compared on the grid of the coarsest step, so the errors
@@ -214,7 +215,7 @@ def convergence(name, step, levels=4, folder=TRACES_DIR, fmu_dir=None):
     for level in range(levels):
         h = step / 2 ** level
         try:
-            t, z, w = cosimulate(trace, h, fmu_dir)
+            t, z, w = cosimulate(trace, h, fmu_dir, native)
         except Diverged as error:
             raise VerifyError(f"{name}: the co-simulation at step {h:g} s diverged: {error}") from None
         keep = int(round(coarse / max(h, GRID)))
