@@ -383,4 +383,5 @@ def test_fmu_plugin_writes_the_files_once_and_refuses_another_runtime(tmp_path):
         plugin.setup(SimpleNamespace(address="tcp://w:2", local_directory=str(tmp_path / "other")))
     native_only = FmuPlugin({"native/A.fmu": b"three"})
     native_only.needs = ("3.99", "linux", "x86_64")
+    (tmp_path / "native").mkdir()
     native_only.setup(SimpleNamespace(address="tcp://w:3", local_directory=str(tmp_path / "native")))  # no Python needed
