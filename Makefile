@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 OUT := out
 
-.PHONY: bench-sweep reproduce-quick setup demo test bench verify verify-all clean
+.PHONY: bench-sweep reproduce-quick setup system-tools demo test bench verify verify-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,7 +13,23 @@ $(STAMP): pyproject.toml
 	# libcosimpy (tests/test_masters.py) comes as prebuilt wheels; where pip finds none for the machine,
 	# install without it, and those tests skip saying why
 	$(BIN)/python -m pip install --quiet -e '.[test,masters]' || $(BIN)/python -m pip install --quiet -e '.[test]'
+	@$(MAKE) --no-print-directory system-tools
 	touch $(STAMP)
+
+# The native FMUs' win64 binaries need mingw-w64, their test under wine wine64, and `fmpy compile` cmake.
+# Installed with apt-get where that is possible (root on Debian, about 30 s); elsewhere the tests that
+# need them skip and say what is missing.
+system-tools:
+	@missing=""; \
+	command -v x86_64-w64-mingw32-gcc >/dev/null || missing="$$missing gcc-mingw-w64-x86-64"; \
+	command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || missing="$$missing wine64"; \
+	command -v cmake >/dev/null || missing="$$missing cmake"; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		echo "installing$$missing (apt-get)"; \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing) \
+			>/dev/null 2>&1 || echo "note: could not install$$missing: the tests that need them skip"; \
+	else echo "note: not installed:$$missing (needs root and apt-get): the tests that need them skip"; fi
 
 setup: $(STAMP)
 
