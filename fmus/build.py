@@ -26,6 +26,7 @@ sources and tools.
 """
 
 import hashlib
+import importlib
 import importlib.metadata
 import os
 import shutil
@@ -36,9 +37,9 @@ import zipfile
 from pathlib import Path
 
 from . import interface_c
-from .compiler import C_DIR, PLATFORMS, CompileError, compile_library, fmi_headers, missing_reason
+from .compiler import PLATFORMS, CompileError, compile_library, fmi_headers, missing_reason
 from .description import model_description, model_guid
-from .models import ALL_MODELS, FMUS_DIR, KINDS, MODELS, check_name, model_folder
+from .models import ALL_MODELS, FMUS_DIR, KINDS, MODELS, check_name
 from .python_host import python_record
 
 FRONT_SOURCES = ("front.c", "platform.c")
@@ -79,22 +80,22 @@ def _digest(files):
     return digest.hexdigest()
 
 
-def _documentation(name):
-    folder = model_folder(name)
+def _documentation(name, root):
+    folder = root / ALL_MODELS[name]
     return {f"documentation/{p.name}": p.read_bytes() for p in sorted(folder.iterdir())
             if p.suffix in (".md", ".csv")}
 
 
 # --- the pythonfmu kind ---------------------------------------------------------
 
-def _python_package(name):
+def _python_package(name, root):
     """{path in the package: bytes}: the model, fmus/common and pythonfmu's runtime files."""
     import pythonfmu
 
     folder = ALL_MODELS[name]
     files = {"__init__.py": b'"""The Python code of one hoverfmu FMU (packed by hoverfmu.fmus.build)."""\n',
-             f"{folder}/__init__.py": b"", f"{folder}/{name}.py": (model_folder(name) / f"{name}.py").read_bytes()}
-    for path in sorted((FMUS_DIR / "common").glob("*.py")):
+             f"{folder}/__init__.py": b"", f"{folder}/{name}.py": (root / folder / f"{name}.py").read_bytes()}
+    for path in sorted((root / "common").glob("*.py")):
         files[f"common/{path.name}"] = path.read_bytes()
     pythonfmu_dir = Path(pythonfmu.__file__).resolve().parent
     for module in PYTHONFMU_RUNTIME:
@@ -108,6 +109,23 @@ def _python_package(name):
     return files
 
 
+def _packed(name, root, work):
+    """(package name, its files, the model class imported from them): the model description and the C table
+    describe the very code that is packed."""
+    package = _python_package(name, root)
+    package_name = f"_hoverfmu_{_digest(package)[:16]}"
+    stage = work / "package"
+    for path, data in package.items():
+        (stage / package_name / path).parent.mkdir(parents=True, exist_ok=True)
+        (stage / package_name / path).write_bytes(data)
+    sys.path.insert(0, str(stage))
+    try:
+        module = importlib.import_module(f"{package_name}.{ALL_MODELS[name]}.{name}")
+    finally:
+        sys.path.remove(str(stage))
+    return package_name, package, getattr(module, name)
+
+
 def _pythonfmu_binary():
     import pythonfmu
 
@@ -115,24 +133,24 @@ def _pythonfmu_binary():
             / "libpythonfmu-export.so").read_bytes()
 
 
-def _pythonfmu_entries(name, work):
+def _pythonfmu_entries(name, work, root):
     """(files of the archive, notes) of the pythonfmu kind of ``name``."""
-    package = _python_package(name)
-    package_hash = _digest(package)[:16]
-    package_name, module = f"_hoverfmu_{package_hash}", f"{name}_{package_hash}"
+    package_name, package, cls = _packed(name, root, work)
+    module = f"{name}_{package_name[len('_hoverfmu_'):]}"
     files = {f"resources/{package_name}/{path}": data for path, data in package.items()}
     files[f"resources/{module}.py"] = LOADER.format(package=package_name, folder=ALL_MODELS[name], name=name).encode()
     files["resources/slavemodule.txt"] = module.encode()
-    files.update(_documentation(name))
-    front_sources = {s: (C_DIR / s).read_bytes() for s in PYTHONFMU_SOURCES}
+    files.update(_documentation(name, root))
+    c_dir = root / "c"
+    front_sources = {s: (c_dir / s).read_bytes() for s in PYTHONFMU_SOURCES}
     guid = model_guid(name, "pythonfmu", _digest({**files, **{f"c/{k}": v for k, v in front_sources.items()}}))
-    files["modelDescription.xml"] = model_description(name, "pythonfmu", guid, version_text("pythonfmu"))
+    files["modelDescription.xml"] = model_description(name, "pythonfmu", guid, version_text("pythonfmu"), cls=cls)
     binary, notes = _pythonfmu_binary(), []
     reason = missing_reason("linux64")
     if reason is None:
-        interface_c.write(work, name, "pythonfmu", guid)
-        front = compile_library("linux64", [C_DIR / s for s in PYTHONFMU_SOURCES] + [work / "model_interface.c"],
-                                [work, C_DIR], work / f"{name}.so", libraries=("dl",))
+        interface_c.write(work, name, "pythonfmu", guid, cls)
+        front = compile_library("linux64", [c_dir / s for s in PYTHONFMU_SOURCES] + [work / "model_interface.c"],
+                                [work, c_dir], work / f"{name}.so", libraries=("dl",))
         files[f"binaries/linux64/{name}.so"] = front.read_bytes()
         files[f"binaries/linux64/{name}{interface_c.PYTHONFMU_SUFFIX}.so"] = binary
         record = python_record()
@@ -155,20 +173,21 @@ def native_sources(name):
     return [*NATIVE_SOURCES, f"{name}.c", "model_interface.c"]
 
 
-def _native_entries(name, work):
+def _native_entries(name, work, root):
     """(files of the archive, notes) of the native kind of ``name``."""
-    sources = {f"sources/{s}": (C_DIR / s).read_bytes() for s in NATIVE_SOURCES + NATIVE_HEADERS}
-    sources[f"sources/{name}.c"] = (model_folder(name) / f"{name}.c").read_bytes()
+    _, _, cls = _packed(name, root, work)  # its VARIABLES, as in the sources
+    sources = {f"sources/{s}": (root / "c" / s).read_bytes() for s in NATIVE_SOURCES + NATIVE_HEADERS}
+    sources[f"sources/{name}.c"] = (root / ALL_MODELS[name] / f"{name}.c").read_bytes()
     headers = fmi_headers()
     if headers is not None:  # the standard's headers, so that sources/ compiles on its own
         sources.update({f"sources/{h}": (headers / h).read_bytes() for h in FMI_HEADERS})
-    files = {**sources, **_documentation(name)}
+    files = {**sources, **_documentation(name, root)}
     guid = model_guid(name, "native", _digest(files))
-    interface_c.write(work, name, "native", guid)
+    interface_c.write(work, name, "native", guid, cls)
     files["sources/model_interface.h"] = (work / "model_interface.h").read_bytes()
     files["sources/model_interface.c"] = (work / "model_interface.c").read_bytes()
     files["modelDescription.xml"] = model_description(name, "native", guid, version_text("native"),
-                                                      native_sources(name))
+                                                      native_sources(name), cls)
     source_dir = work / "sources"
     source_dir.mkdir()
     for path, data in files.items():
@@ -211,18 +230,19 @@ def _write_archive(files, target):
     return target
 
 
-def build_fmu(name, out_dir, kind="pythonfmu"):
+def build_fmu(name, out_dir, kind="pythonfmu", source_root=FMUS_DIR):
     """Build model ``name`` as ``kind`` into ``out_dir/<name>.fmu``; return (path, notes).
 
-    ``notes`` are sentences on what the FMU lacks on this machine (no C
-    compiler, no mingw-w64, no shared libpython).
+    ``source_root`` is a folder laid out as ``fmus/`` (default: the installed
+    one), for building a modified model.  ``notes`` are sentences on what the
+    FMU lacks on this machine (no C compiler, no mingw-w64, no shared libpython).
     """
     check_name(name)
     if kind not in KINDS:
         raise KeyError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     with tempfile.TemporaryDirectory(prefix="hoverfmu_build_") as tmp:
         entries = _pythonfmu_entries if kind == "pythonfmu" else _native_entries
-        files, notes = entries(name, Path(tmp))
+        files, notes = entries(name, Path(tmp), Path(source_root))
         return _write_archive(files, Path(out_dir) / f"{name}.fmu"), notes
 
 

@@ -67,7 +67,8 @@ def compile_library(platform, sources, include_dirs, target, libraries=()):
         raise CompileError(missing_reason(platform))
     includes = [f"-I{folder}" for folder in (*include_dirs, fmi_headers())]
     if platform == "win64":
-        flags = ["-shared", "-static-libgcc"]
+        # the same bytes from the same sources: no time stamp, no image base from the (temporary) path, no symbols
+        flags = ["-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp", "-Wl,--disable-auto-image-base"]
     else:
         flags = ["-shared", "-fPIC", "-fvisibility=hidden"]
     command = [compiler, *COMMON_FLAGS, *flags, *includes, "-o", str(target), *map(str, sources),

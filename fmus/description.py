@@ -43,8 +43,8 @@ class Interface:
     native kind, else {}.
     """
 
-    def __init__(self, name, kind):
-        cls = model_class(name)
+    def __init__(self, name, kind, cls=None):
+        cls = cls or model_class(name)
         check_table(cls.VARIABLES, cls.STATES)
         self.name, self.kind, self.cls = name, kind, cls
         self.model_exchange = kind == "native" and bool(cls.STATES)
@@ -121,13 +121,14 @@ def _interface_element(root, tag, interface, source_files):
             ElementTree.SubElement(files, "File", name=name)
 
 
-def model_description(name, kind, guid, version, source_files=()):
+def model_description(name, kind, guid, version, source_files=(), cls=None):
     """The modelDescription.xml document (bytes) of model ``name`` built as ``kind``.
 
     ``version`` names the generating tool; ``source_files`` (native kind) are
-    the C files under ``sources/`` that compile the FMU.
+    the C files under ``sources/`` that compile the FMU; ``cls`` the model class
+    to describe (default: the installed one).
     """
-    interface = Interface(name, kind)
+    interface = Interface(name, kind, cls)
     cls = interface.cls
     root = ElementTree.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": name, "guid": guid, "description": _description(cls),

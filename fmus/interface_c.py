@@ -85,9 +85,9 @@ def source(interface, guid):
     return "\n".join(lines)
 
 
-def write(folder, name, kind, guid):
-    """Write model_interface.h and .c of model ``name`` (kind) into ``folder``; return their paths."""
-    interface = Interface(name, kind)
+def write(folder, name, kind, guid, cls=None):
+    """Write model_interface.h and .c of model ``name`` (kind; ``cls``: its class) into ``folder``; return the paths."""
+    interface = Interface(name, kind, cls)
     paths = folder / "model_interface.h", folder / "model_interface.c"
     paths[0].write_text(header(interface))
     paths[1].write_text(source(interface, guid))
