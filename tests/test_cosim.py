@@ -62,13 +62,17 @@ def test_es_flapping_amplitude_near_the_paper(fmu_dir):
 
 
 def test_controller_swap_by_one_option(fmu_dir):
-    finals = {}
-    for controller in ("es", "pid", "open-loop"):
+    """One option puts another controller FMU on the same plant; each runs its own law (checked against
+    the reference solver, 1e-3 of max|z| as for the wiring)."""
+    from hoverfmu.cosim.hover.scenario import MODEL_OF
+
+    for controller, column in (("es", "tau_hat"), ("pid", "U"), ("open-loop", "tau_hat")):
         scenario = Scenario(controller=controller, t_end=2.0)
+        components = scenario.setup.system.components
+        assert [c.model for c in components] == ["FlappingPlant", MODEL_OF[controller]]
         result, summary = run(scenario, fmu_dir)
-        assert summary["status"] == "ok" and result.data.shape[0] == round(2.0 / scenario.step) + 1
-        finals[controller] = summary["final_z"]
-    assert len(set(finals.values())) == 3
+        assert summary["status"] == "ok" and column in result.columns
+        assert relative_z_error(scenario, fmu_dir) <= 1e-3
 
 
 def test_divergence_is_reported_with_time_and_keeps_the_trace(fmu_dir):

@@ -14,13 +14,22 @@ def test_readme_variable_table_is_current(name):
     assert readme_path(name).read_text() == updated_readme(name), "run: python -m hoverfmu.fmus.docs"
 
 
+PREFIX_S = 1.0
+
+
 @pytest.mark.parametrize("name", CASES)
 def test_stored_model_reference_is_what_the_solver_produces(name):
+    """The first second, solved now (the full-length solves of these cases are tests/test_traces.py's).
+
+    Tolerance 1e-8 of each column's scale: 10 significant digits are stored, and
+    solving a prefix moves the adaptive steps near its end by up to ~3e-9.
+    """
     stored_columns, stored = read_trace(reference_path(name))
-    columns, data = model_reference(name)
+    columns, data = model_reference(name, PREFIX_S)
     assert stored_columns == columns
-    # stored with 10 significant digits; the solver is deterministic
-    assert np.allclose(stored, data, rtol=1e-9, atol=1e-12), "run: python -m hoverfmu.cosim.verification.model_references"
+    stored = stored[:len(data)]
+    scale = np.max(np.abs(stored), axis=0) + 1e-300
+    assert np.all(np.abs(stored - data) <= 1e-8 * scale), "run: python -m hoverfmu.cosim.verification.model_references"
 
 
 def test_fmu_carries_its_readme_and_reference(fmu_dir):

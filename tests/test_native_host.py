@@ -10,6 +10,7 @@ does not link libpython; its front loads the libpython recorded at build time
 
 import os
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -182,8 +183,11 @@ def test_without_a_c_compiler_the_build_says_its_fmus_need_a_python_host(tmp_pat
         assert not [n for n in archive.namelist() if n.startswith("binaries/")]
 
 
-def test_without_a_shared_libpython_nothing_is_recorded(monkeypatch):
-    import hoverfmu.fmus.python_host
-
-    monkeypatch.setattr(hoverfmu.fmus.python_host, "libpython_path", lambda: None)
-    assert hoverfmu.fmus.python_host.python_record() is None
+def test_a_build_by_a_python_without_shared_libpython_records_nothing_and_says_so(tmp_path):
+    code = ("import sys; import hoverfmu.fmus.python_host as h; h.libpython_path = lambda: None; "
+            "from hoverfmu.fmus.build import build_all; build_all(sys.argv[1], ('TransportDelay',))")
+    result = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "no shared libpython" in result.stdout and "need a Python host" in result.stdout
+    with zipfile.ZipFile(tmp_path / "TransportDelay.fmu") as archive:
+        assert PYTHON_CONFIG not in archive.namelist()

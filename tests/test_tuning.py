@@ -65,7 +65,8 @@ def test_cli_tune_pid_writes_gains_history_and_plot(tmp_path, fmu_dir, capsys):
     code = main(["tune-pid", "--species", "hawkmoth", "--t-end", "0.5", "--step", "2e-3", "--popsize", "2",
                  "--maxiter", "1", "--workers", "2", "--fmu-dir", str(fmu_dir), "--out", str(out)])
     best = json.loads((out / "best_gains.json").read_text())
-    assert code == (0 if best["cost"] < failure_cost(0.5, 2e-3) else 1)
+    # seed 0 with these bounds: some candidates complete their 0.5 s runs, so the search found gains (exit 0)
+    assert best["cost"] < failure_cost(0.5, 2e-3) and code == 0
     assert set(best) >= {"kp", "ki", "kd", "cost", "cost_definition", "settings", "checks", "nfev"}
     assert best["settings"]["population"] == 6 and best["nfev"] == 12
     assert best["checks"]["paper"]["t_end"] == 20.0 and best["checks"]["paper"]["gains"]["kp"] == 8.912e-02

@@ -30,10 +30,10 @@ CASES = {
 }
 
 
-def model_reference(name):
-    """(columns, data) of one model's reference result."""
+def model_reference(name, t_end=None):
+    """(columns, data) of one model's reference result (``t_end``: only a prefix, for tests)."""
     _, scenario, columns = CASES[name]
-    result = reference_solve(scenario.setup)
+    result = reference_solve((scenario if t_end is None else scenario.with_options(t_end=t_end)).setup)
     keep = ["time", *columns]
     return keep, result.data[:, [result.columns.index(c) for c in keep]]
 
