@@ -130,6 +130,9 @@ def _make_parser():
     tune.add_argument("--step", type=_number, help="communication step, s (default: the PID scenario's)")
     _cluster_options(tune)
     _verification_commands(commands)
+    from hoverfmu.cosim.studies.plot import add_parser as add_plot_parser  # cheap: matplotlib loads on use
+
+    add_plot_parser(commands)
     return parser
 
 
@@ -405,7 +408,16 @@ def _reproduce(args):
     return 0
 
 
-COMMANDS = {"build": _build, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
+def _plot(args):
+    from hoverfmu.cosim.studies.plot import PlotError, command
+
+    try:
+        return command(args)
+    except PlotError as error:
+        raise UsageError(str(error)) from None
+
+
+COMMANDS = {"build": _build, "plot": _plot, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
             "run": lambda args: _run(args, "co-simulation"),
             "reference": lambda args: _run(args, "reference"),
             "regenerate-traces": _regenerate_traces, "verify": _verify, "export-ssp": _export_ssp}
