@@ -50,5 +50,5 @@ def updated_readme(name):
 
 if __name__ == "__main__":
     for model in ALL_MODELS:
-        readme_path(model).write_text(updated_readme(model).replace("python -m fmus.docs", "python -m hoverfmu.fmus.docs"))
+        readme_path(model).write_text(updated_readme(model))
         print(readme_path(model))
