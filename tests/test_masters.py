@@ -1,5 +1,7 @@
-"""Our FMUs in other masters: libcosim (the Open Simulation Platform's C++ master), fmpy's
-``simulate`` on the plant alone, and fmpy's SSP simulator on an archive from ``export-ssp``.
+"""Our FMUs in other masters and tools: libcosim (the Open Simulation Platform's C++ master) with
+either kind, fmpy's ``simulate`` on the plant alone, fmpy's SSP simulator on an archive from
+``export-ssp``, and the FMU Manipulation Toolbox (``fmutool -check`` on every FMU, ``fmucontainer``
+on the native plant and controller).
 
 libcosim and fmpy's SSP simulator are Jacobi masters: every FMU steps with
 the inputs of the previous communication point, so the controller sees z one
@@ -17,6 +19,8 @@ at exit has been seen to abort (heap corruption) in its destructors.
 
 import importlib.util
 import json
+import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -24,9 +28,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
+from fmpy import read_model_description, simulate_fmu
 
 from hoverfmu.cosim import Scenario, run
+from hoverfmu.cosim.cli import main
 from hoverfmu.cosim.master.execution import simulate
 from hoverfmu.cosim.master.slave import FmuSlave
 from hoverfmu.cosim.hover.ssp import export_ssp, fmu_system
@@ -141,6 +146,42 @@ def test_libcosim_runs_the_exported_ssp_with_its_delay_fmu(all_fmus, fmu_dir, tm
     archive = export_ssp(scenario, tmp_path / "delay.ssp", all_fmus)
     recorded = run_child("libcosim_ssp", archive, scenario.t_end)
     ours, _ = run(scenario, fmu_dir)
+    assert_within_verify_tolerance(recorded, ours, 26.3)
+
+
+@requires_libcosim
+def test_libcosim_runs_the_native_plant_and_es_as_our_master_does(native_fmu_dir):
+    scenario = Scenario(t_end=5.0, step=JACOBI_STEP, native=True)
+    recorded = run_child("libcosim_wired", native_fmu_dir / "FlappingPlant.fmu",
+                         native_fmu_dir / "EsController.fmu", scenario.step, scenario.t_end)
+    ours, _ = run(scenario, native_fmu_dir)
+    assert_within_verify_tolerance(recorded, ours, 26.3)
+
+
+def inner_fmus(archive):
+    """{name: (generationTool, member names)} of the FMUs inside an SSP archive."""
+    found = {}
+    with zipfile.ZipFile(archive) as ssp:
+        for name in ssp.namelist():
+            if name.endswith(".fmu"):
+                with ssp.open(name) as member, zipfile.ZipFile(member) as fmu:
+                    tool = re.search(r'generationTool="([^"]*)"', fmu.read("modelDescription.xml").decode())
+                    found[Path(name).stem] = (tool.group(1), fmu.namelist())
+    return found
+
+
+@requires_libcosim
+def test_libcosim_runs_the_native_archive_of_export_ssp(native_fmu_dir, tmp_path, capsys):
+    archive = tmp_path / "native.ssp"
+    assert main(["export-ssp", "--native", "--fmu-dir", str(native_fmu_dir), "--delay", "0.047", "--t-end", "3",
+                 "--step", str(JACOBI_STEP), "--out", str(archive)]) == 0
+    assert "native FMUs" in capsys.readouterr().out
+    inside = inner_fmus(archive)
+    assert set(inside) == {"FlappingPlant", "EsController", "TransportDelay"}
+    for name, (tool, members) in inside.items():  # no Python in the archive
+        assert tool.endswith("(native)") and not [m for m in members if m.endswith(".py") or "pythonfmu" in m], name
+    recorded = run_child("libcosim_ssp", archive, 3.0)
+    ours, _ = run(Scenario(t_end=3.0, step=JACOBI_STEP, delay=0.047, native=True), native_fmu_dir)
     assert_within_verify_tolerance(recorded, ours, 26.3)
 
 
@@ -279,3 +320,105 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive(all_fmus, fmu_dir, tmp_path
         errors.append(np.max(np.abs(result["plant.z"] - z)) / np.max(np.abs(z)))
     # fmpy's zero start costs 6.7 % at 2 ms here, and shrinks with the step (4.1 % at 1 ms)
     assert errors[0] < 0.1 and errors[1] < 0.75 * errors[0], errors
+
+
+# --- the FMU Manipulation Toolbox: fmutool -check, fmucontainer -----------------------------------
+
+TOOLBOX = Path(sys.executable).parent
+requires_toolbox = pytest.mark.skipif(
+    importlib.util.find_spec("fmu_manipulation_toolbox") is None or not (TOOLBOX / "fmucontainer").is_file(),
+    reason="fmutool/fmucontainer are not installed: pip install -e '.[test]' (PyPI fmu-manipulation-toolbox)")
+LOG_LINE = re.compile(r"^(DEBUG|INFO|WARNING|ERROR|CRITICAL)\s*\| (.*)$")
+"""The toolbox logs one record a line, 'LEVEL    | message' (colour codes stripped)."""
+ANSI = re.compile(r"\x1b\[[0-9;]*m")
+FMUTOOL_CHECKS = """\
+import sys
+from fmu_manipulation_toolbox.cli.fmutool import fmutool  # what the fmutool command runs
+for path in sys.argv[1:]:
+    print('=== input', path, flush=True)
+    sys.argv = ['fmutool', '-input', path, '-check']
+    try:
+        code = fmutool() or 0
+    except SystemExit as stop:
+        code = stop.code or 0
+    print('=== exit', code, flush=True)
+"""
+
+
+def log_records(lines):
+    """([(level, message)], other non-empty lines) of toolbox output."""
+    records, other = [], []
+    for line in (ANSI.sub("", line) for line in lines):
+        match = LOG_LINE.match(line)
+        if match:
+            records.append(match.groups())
+        elif line.strip():
+            other.append(line)
+    return records, other
+
+
+def toolbox(program, *arguments):
+    """(exit code, [(level, message)], other output lines) of one toolbox command."""
+    result = subprocess.run([str(TOOLBOX / program), *map(str, arguments)], capture_output=True, text=True,
+                            timeout=300)
+    return (result.returncode, *log_records((result.stdout + result.stderr).splitlines()))
+
+
+def fmutool_check(fmus):
+    """{fmu: (exit code, records, other lines)} of `fmutool -input FMU -check` for each FMU, run by the
+    command's own entry point in one child interpreter (one start instead of one per FMU)."""
+    result = subprocess.run([sys.executable, "-c", FMUTOOL_CHECKS, *map(str, fmus)], capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0 and not result.stderr.strip(), result.stderr[-3000:]
+    found, lines, current = {}, [], None
+    for line in result.stdout.splitlines():
+        if line.startswith("=== input "):
+            current, lines = line[len("=== input "):], []
+        elif line.startswith("=== exit "):
+            found[current] = (int(line.split()[-1]), *log_records(lines))
+        else:
+            lines.append(line)
+    return found
+
+
+@requires_toolbox
+def test_fmutool_check_finds_no_error_or_warning_in_any_fmu_of_either_kind(fmu_dirs):
+    fmus = [path for kind in fmu_dirs.values() for path in kind.values()]
+    assert len(fmus) == 10  # five models, two kinds
+    results = fmutool_check(fmus)
+    assert set(results) == {str(fmu) for fmu in fmus}
+    for fmu, (code, records, other) in results.items():
+        problems = [r for r in records if r[0] != "INFO"]
+        assert code == 0 and not problems and not other, (fmu, problems, other)
+        messages = [message for _, message in records]
+        assert "This FMU seems to be compliant with FMI-2.0." in messages, (fmu, messages)  # the XSD
+        assert "No semantic error against the FMI-2 standard." in messages, (fmu, messages)  # the rules beyond it
+
+
+FMU_LEVEL_LOOP = "Loop of links through the embedded FMU"
+"""fmucontainer orders the FMUs of a container by their links alone (it never reads ModelStructure), so
+every feedback pair draws this warning: it is no algebraic-loop check, and the toolbox has none.  That the
+plant's outputs depend on no input is tests/test_fmus.py's check of ModelStructure."""
+
+
+@requires_toolbox
+def test_fmucontainer_runs_the_native_plant_and_es_as_a_jacobi_master(native_fmu_dir, tmp_path):
+    for name in ("FlappingPlant", "EsController"):
+        shutil.copy(native_fmu_dir / f"{name}.fmu", tmp_path)
+    rules = ["rule;from_fmu;from_port;to_fmu;to_port", "FMU;FlappingPlant.fmu;;;", "FMU;EsController.fmu;;;",
+             "LINK;FlappingPlant.fmu;z;EsController.fmu;z"]
+    rules += [f"LINK;EsController.fmu;{v};FlappingPlant.fmu;{v}" for v in ("tau_bias", "tau_sin", "tau_cos")]
+    rules += [f"OUTPUT;FlappingPlant.fmu;{v};;{v}" for v in ("z", "w")]
+    (tmp_path / "loop.csv").write_text("\n".join(rules) + "\n")
+    code, records, _ = toolbox("fmucontainer", "-fmu-directory", tmp_path, "-container", f"loop.csv:{JACOBI_STEP}",
+                               "-no-auto-link")  # the harmonic wiring only, not also tau -> tau
+    problems = [r for r in records if r[0] != "INFO" and not r[1].startswith(FMU_LEVEL_LOOP)]
+    assert code == 0 and not problems, problems
+    scenario = Scenario(t_end=3.0, step=JACOBI_STEP, native=True)
+    result = simulate_fmu(str(tmp_path / "loop.fmu"), stop_time=scenario.t_end, step_size=scenario.step,
+                          output_interval=scenario.step, output=["z", "w"])
+    ours, _ = run(scenario, native_fmu_dir)
+    n = len(ours.data)  # the container's own runtime loads our binaries and steps them in parallel (Jacobi)
+    assert len(result) >= n
+    recorded = {"t": result["time"][1:n], "z": result["z"][1:n], "w": result["w"][1:n]}
+    assert_within_verify_tolerance(recorded, ours, 26.3)

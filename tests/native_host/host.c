@@ -1,7 +1,9 @@
 /*
  * host.c: a minimal native FMI 2.0 co-simulation host, as a C/C++ tool
- * (Modelica or Simulink-style) would load an FMU: dlopen(RTLD_LOCAL) of
- * binaries/linux64/<id>.so, no Python in the process.
+ * (Modelica or Simulink-style) would load an FMU: no Python in the process.
+ * Linux: dlopen(RTLD_LOCAL) of binaries/linux64/<id>.so; Windows:
+ * LoadLibraryA of binaries/win64/<id>.dll (the only platform-specific part is
+ * the small block of library calls below).
  *
  * It runs FlappingPlant + EsController with the harmonic wiring, in the
  * exchange order of cosim/algorithm.py: at t_k read the plant's z and w, set
@@ -12,15 +14,29 @@
  * usage: host STEP N_STEPS PLANT_DIR PLANT_GUID ES_DIR ES_GUID
  *             VR_PLANT_Z VR_PLANT_W VR_PLANT_BIAS VR_PLANT_SIN VR_PLANT_COS
  *             VR_ES_Z VR_ES_BIAS VR_ES_SIN VR_ES_COS
- * (each *_DIR is an extracted FMU; exit status 0 on success, 3 when an FMU
- * does not load or instantiate, 4 when a call fails; messages on stderr)
+ * (each *_DIR is an extracted FMU, on Windows a Windows path such as
+ * Z:/tmp/plant; exit status 0 on success, 3 when an FMU does not load or
+ * instantiate, 4 when a call fails; messages on stderr).  With the
+ * environment variable HOST_RTLD_GLOBAL set (POSIX), the libraries are opened
+ * RTLD_GLOBAL instead, as some tools open them: each FMU must then still use
+ * its own internal symbols, not those of an FMU loaded before it.
  *
  * Build: cc -std=c99 -Wall -Wextra -I<fmpy>/c-code -o host host.c -ldl
+ *        x86_64-w64-mingw32-gcc -std=c99 -Wall -Wextra -I<fmpy>/c-code -o host.exe host.c
  */
 
+#ifdef _WIN32
+#define __USE_MINGW_ANSI_STDIO 1 /* mingw-w64: C99 printf/strtod, not msvcrt's (exact %.17g both ways) */
+#include <windows.h>
+#define BINARIES "win64"
+#define SUFFIX ".dll"
+#else
 #define _POSIX_C_SOURCE 200809L
-
 #include <dlfcn.h>
+#define BINARIES "linux64"
+#define SUFFIX ".so"
+#endif
+
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,8 +44,47 @@
 
 #include "fmi2Functions.h"
 
+/* ---- the platform layer: open a library, look up a symbol, close it ---------- */
+
+#ifdef _WIN32
+typedef HMODULE Library;
+
+static Library open_library(const char *path) { return LoadLibraryA(path); }
+
+static void *library_symbol(Library library, const char *name)
+{
+    FARPROC address = GetProcAddress(library, name);
+    void *object;
+
+    memcpy(&object, &address, sizeof object); /* ISO C has no function-to-object pointer cast */
+    return object;
+}
+
+static void close_library(Library library) { FreeLibrary(library); }
+
+static void print_load_error(const char *path)
+{
+    fprintf(stderr, "host: cannot load %s: Windows error %lu\n", path, (unsigned long)GetLastError());
+}
+#else
+typedef void *Library;
+
+static Library open_library(const char *path)
+{
+    return dlopen(path, RTLD_NOW | (getenv("HOST_RTLD_GLOBAL") != NULL ? RTLD_GLOBAL : RTLD_LOCAL));
+}
+
+static void *library_symbol(Library library, const char *name) { return dlsym(library, name); }
+
+static void close_library(Library library) { dlclose(library); }
+
+static void print_load_error(const char *path) { fprintf(stderr, "host: cannot load %s: %s\n", path, dlerror()); }
+#endif
+
+/* ---- the host ------------------------------------------------------------------ */
+
 typedef struct {
-    void *library;
+    Library library;
     fmi2Component component;
     fmi2InstantiateTYPE *Instantiate;
     fmi2FreeInstanceTYPE *FreeInstance;
@@ -60,7 +115,7 @@ static const fmi2CallbackFunctions callbacks = { logger, calloc, free, NULL, NUL
 
 static void *symbol(Fmu *fmu, const char *name)
 {
-    void *address = dlsym(fmu->library, name);
+    void *address = library_symbol(fmu->library, name);
 
     if (address == NULL) {
         fprintf(stderr, "host: missing %s\n", name);
@@ -77,15 +132,15 @@ static void *symbol(Fmu *fmu, const char *name)
         memcpy(&(fmu)->name, &address_, sizeof address_); \
     } while (0)
 
-/* Load <dir>/binaries/linux64/<id>.so with RTLD_LOCAL and instantiate it. */
+/* Load <dir>/binaries/<platform>/<id><suffix> and instantiate it. */
 static void load(Fmu *fmu, const char *dir, const char *id, const char *guid)
 {
     char path[4096], resources[4200];
 
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
-    fmu->library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof path, "%s/binaries/" BINARIES "/%s" SUFFIX, dir, id);
+    fmu->library = open_library(path);
     if (fmu->library == NULL) {
-        fprintf(stderr, "host: cannot load %s: %s\n", path, dlerror());
+        print_load_error(path);
         exit(3);
     }
     BIND(fmu, Instantiate);
@@ -97,7 +152,8 @@ static void load(Fmu *fmu, const char *dir, const char *id, const char *guid)
     BIND(fmu, GetReal);
     BIND(fmu, SetReal);
     BIND(fmu, DoStep);
-    snprintf(resources, sizeof resources, "file://%s/resources", dir);
+    /* file:///C:/x/resources on Windows, file:///x/resources elsewhere */
+    snprintf(resources, sizeof resources, "file://%s%s/resources", dir[0] == '/' ? "" : "/", dir);
     fmu->component = fmu->Instantiate(id, fmi2CoSimulation, guid, resources, &callbacks,
                                       fmi2False, fmi2False);
     if (fmu->component == NULL) {
@@ -160,7 +216,7 @@ int main(int argc, char **argv)
     check(es.Terminate(es.component), "controller fmi2Terminate");
     plant.FreeInstance(plant.component);
     es.FreeInstance(es.component);
-    dlclose(es.library);
-    dlclose(plant.library);
+    close_library(es.library);
+    close_library(plant.library);
     return 0;
 }

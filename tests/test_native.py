@@ -1,0 +1,508 @@
+"""The native (C) FMUs beside the pythonfmu ones, in Model Exchange, from their sources and on win64.
+
+* No drift: both kinds step by step through our master, on every species,
+  controller and objective (and the ES filter options), must give the same
+  trajectory to 1e-10 relative over 1 s (issue 9's bound; today they agree
+  bit for bit), and each model alone under seeded random inputs and step
+  lengths, so that a difference points at one model.
+* Model Exchange: the plant under fmpy's CVode against the stored open-loop
+  trace; ES and PID closed around the ME plant (a scipy driver over fmpy's
+  FMU2Model) against the reference solver; the PID's refusal of ME without a
+  rate input.
+* Sources: fmpy's CMake build of ``sources/`` gives the same numbers; two
+  such builds opened RTLD_GLOBAL keep their own symbols (both strict xfails
+  today name the defect in the sources that they show).
+* win64: tests/native_host/host.c cross-compiled with mingw-w64 and run under
+  wine on the win64 DLLs gives the linux64 numbers.
+* ``hoverfmu verify --all --native``: every stored trace passes.
+"""
+
+import os
+import shutil
+import subprocess
+import zipfile
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Model, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real)
+from fmpy.fmi2 import calloc, free
+from scipy.integrate import solve_ivp
+
+from hoverfmu.cosim import Scenario, reference
+from hoverfmu.cosim.hover.reference_solver import default_max_step
+from hoverfmu.cosim.master.execution import simulate
+from hoverfmu.cosim.master.slave import FmuSlave
+from hoverfmu.cosim.verification.traces import StoredTrace, paths, stored_names
+from hoverfmu.cosim.verification.verify import compare, compare_signals
+from hoverfmu.fmus.common.physics import G
+from hoverfmu.fmus.common.species import SPECIES, species_parameters
+from hoverfmu.fmus.common.variables import fmi_type
+from hoverfmu.fmus.compiler import find_compiler, fmi_headers, missing_reason
+from hoverfmu.fmus.models import model_class
+from test_native_host import HOST_SOURCE, host_arguments
+
+DRIFT_REL = 1e-10
+"""Issue 9's bound on the difference of the two kinds, relative to each signal's largest magnitude."""
+
+
+def disagreeing_columns(a, b, rel):
+    """{column index: (max difference, max magnitude)} of the columns of a and b that differ by more than
+    rel x the largest magnitude in a (a column of zeros must be matched exactly)."""
+    diff = np.max(np.abs(a - b), axis=0)
+    scale = np.max(np.abs(a), axis=0)
+    return {i: (float(d), float(s)) for i, (d, s) in enumerate(zip(diff, scale)) if not d <= rel * s}
+
+
+# --- 1. no drift: closed loops through our master --------------------------------------------
+
+def drift_cases():
+    """{id: Scenario options}: every species x controller/objective, then the ES and PID options (hawkmoth)."""
+    cases = {}
+    for species in SPECIES:
+        K_wdot2 = species_parameters(species)["K_wdot2"]
+        cases[f"{species}-es-z2"] = dict(species=species)
+        # as published, J = wdot^2 diverges within 0.2 s (docs/report-quick section 10): compared up to
+        # there; with K/g^2 (wdot in g) it runs the whole second
+        cases[f"{species}-es-wdot2"] = dict(species=species, objective="wdot2")
+        cases[f"{species}-es-wdot2-K/g2"] = dict(species=species, objective="wdot2",
+                                                 params={"K": K_wdot2 / G**2})
+        cases[f"{species}-es-lift"] = dict(species=species, objective="lift")
+        cases[f"{species}-open-loop"] = dict(species=species, controller="open-loop")
+        cases[f"{species}-pid-ga"] = dict(species=species, controller="pid", pid_gains="ga")
+    cases.update({
+        "hawkmoth-table-coefficients": dict(coefficients="table"),
+        "es-washout": dict(params={"controller.omega_h": 20.0}),
+        "es-low-pass": dict(params={"controller.omega_l": 50.0}),
+        "es-phase": dict(params={"controller.phase": 0.3}),
+        "es-washout-low-pass-phase": dict(params={"controller.omega_h": 20.0, "controller.omega_l": 50.0,
+                                                  "controller.phase": 0.3}),
+        "es-no-extrapolation": dict(params={"controller.extrapolate": False}),
+        "es-smooth-abs": dict(params={"plant.smooth_n": 50.0}),
+        "es-tau-wiring": dict(wiring="tau"),
+        "es-delay-noise": dict(delay=0.02, noise_var=1e-6, seed=3),
+        "pid-hand": dict(controller="pid", pid_gains="hand"),
+        "pid-differenced": dict(controller="pid", params={"controller.rate_input": False}),
+        "pid-no-extrapolation": dict(controller="pid", params={"controller.extrapolate": False}),
+    })
+    return cases
+
+
+DRIFT_CASES = drift_cases()
+
+
+@pytest.mark.parametrize("options", DRIFT_CASES.values(), ids=DRIFT_CASES.keys())
+def test_both_kinds_give_the_same_closed_loop(fmu_dirs, options):
+    scenario = Scenario(t_end=1.0, **options)
+    setup = scenario.setup
+    runs = {kind: simulate(setup.system, fmu_dirs[kind], scenario.step, scenario.t_end) for kind in fmu_dirs}
+    python, native = runs["pythonfmu"], runs["native"]
+    assert native.columns == python.columns
+    assert (native.status, native.message, native.steps, native.failed_at_s) == \
+        (python.status, python.message, python.steps, python.failed_at_s)
+    assert native.data.shape == python.data.shape and len(native.data) > 1
+    differing = disagreeing_columns(python.data, native.data, DRIFT_REL)
+    assert not differing, {python.columns[i]: v for i, v in differing.items()}
+
+
+# --- 1b. no drift: each model alone under seeded random inputs --------------------------------
+
+INPUTS = {
+    # model: {input: (mean, standard deviation)}: around the hovering values each model sees
+    "FlappingPlant": {"tau": (0.0, 500.0), "tau_bias": (0.0, 500.0), "tau_sin": (0.0, 3000.0),
+                      "tau_cos": (29356.0, 3000.0)},  # tau_cos: the hawkmoth trim amplitude a*Omega
+    "EsController": {"z": (0.0, 0.05), "w_dot": (0.0, 2.0), "J_in": (1e-3, 1e-3)},
+    "PidController": {"z": (0.1, 0.05), "z_dot": (0.0, 0.2)},
+    "TransportDelay": {"u": (0.0, 1.0)},
+    "GaussianNoise": {"u": (0.0, 1.0)},
+}
+ALONE = [
+    ("FlappingPlant", {}), ("FlappingPlant", {"smooth_n": 50.0, "w0": -0.1, "phi_dot0": 30.0}),
+    ("FlappingPlant", {k: v for k, v in species_parameters("hummingbird").items()
+                       if k in ("kd1", "kL", "kd2", "kd3", "f")}),
+    ("EsController", {}), ("EsController", {"objective": "wdot2", "extrapolate": False, "K": 0.5}),
+    ("EsController", {"objective": "external", "omega_h": 20.0, "omega_l": 50.0, "phase": 0.3}),
+    ("PidController", {"rate_input": True}), ("PidController", {}),
+    ("PidController", {"extrapolate": False, "U0": 1e-3}),
+    ("TransportDelay", {"delay": 0.047}), ("TransportDelay", {"delay": 0.0}),
+    ("GaussianNoise", {"variance": 1e-4, "seed": 7}),
+]
+
+
+def compared_variables(name):
+    """The Real outputs and locals of a model (what both kinds compute)."""
+    return [v.name for v in model_class(name).VARIABLES
+            if fmi_type(v) == "Real" and v.causality in ("output", "local")]
+
+
+def drive_alone(path, name, parameters, inputs, steps):
+    """Rows of every compared variable at each communication point (its inputs set) and after the last step."""
+    slave = FmuSlave(path, name.lower())
+    try:
+        slave.instantiate(parameters, 0.0, 2.0)
+        set_inputs, get = slave.real_setter(list(INPUTS[name])), slave.real_getter(compared_variables(name))
+        do_step, rows = slave.stepper(), []
+        for (t, h), values in zip(steps, inputs):
+            set_inputs(values)
+            rows.append(get())
+            do_step(t, h)
+        rows.append(get())
+        return np.array(rows)
+    finally:
+        slave.close()
+
+
+@pytest.mark.parametrize("name, parameters", ALONE, ids=[f"{n}-{i}" for i, (n, _) in enumerate(ALONE)])
+def test_each_model_alone_gives_the_same_outputs_under_random_inputs(fmu_dirs, name, parameters):
+    rng = np.random.default_rng(20240901)  # seeded: the same inputs every run
+    lengths = 2e-3 * rng.uniform(0.5, 1.5, 500)  # variable steps: the extrapolations use the last h
+    starts = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))  # t_k as a master accumulates it
+    means, stds = np.array(list(INPUTS[name].values())).T
+    inputs = means + stds * rng.standard_normal((len(lengths), len(means)))
+    steps = list(zip(starts, lengths))
+    python = drive_alone(fmu_dirs["pythonfmu"][name], name, parameters, inputs, steps)
+    native = drive_alone(fmu_dirs["native"][name], name, parameters, inputs, steps)
+    assert np.all(np.isfinite(python)) and np.max(np.abs(python)) > 0  # a live run, not all zeros
+    differing = disagreeing_columns(python, native, DRIFT_REL)
+    assert not differing, {compared_variables(name)[i]: v for i, v in differing.items()}
+
+
+# --- 2. Model Exchange ---------------------------------------------------------------------
+
+def test_fmpy_cvode_on_the_me_plant_matches_the_open_loop_trace(native_fmu_dir):
+    name = "hawkmoth_open_loop_trim"
+    trace, files = StoredTrace(name), paths(name)
+    options = dict(line.split(",") for line in files["opt"].read_text().splitlines())
+    result = simulate_fmu(str(native_fmu_dir / "FlappingPlant.fmu"), fmi_type="ModelExchange", solver="CVode",
+                          relative_tolerance=float(options["RelTol"]), start_time=float(options["StartTime"]),
+                          stop_time=float(options["StopTime"]), output_interval=float(options["StepSize"]),
+                          input=np.genfromtxt(files["input"], delimiter=",", names=True), output=["z", "w"])
+    checks = compare(trace, result["time"], result["z"], result["w"])
+    assert all(c.passed for c in checks), checks
+    # the same ODE at the trace's own RelTol: the trace is converged to ~3e-7 (traces.py), measured 3e-8 here
+    z_scale = np.max(np.abs(trace.column("z")))
+    assert checks[0].error <= 1e-6 * z_scale, checks[0]
+
+
+def logging_callbacks(messages):
+    """FMI callbacks whose logger keeps every message (the native front passes finished text)."""
+    def log(_env, _instance, _status, _category, message):
+        messages.append(message.decode("utf-8", "replace") if message else "")
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return callbacks
+
+
+class MeInstance:
+    """One Model Exchange instance through fmpy's FMU2Model; :meth:`initialize` takes it to continuous time."""
+
+    def __init__(self, path, name, folder):
+        description = read_model_description(str(path))
+        self.variables = {v.name: v for v in description.modelVariables}
+        self.n = len(description.derivatives)
+        self.messages = []
+        self._callbacks = logging_callbacks(self.messages)  # kept alive as long as the instance
+        self.fmu = FMU2Model(guid=description.guid, unzipDirectory=extract(str(path), unzipdir=str(folder)),
+                             modelIdentifier=description.modelExchange.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)  # errors are logged all the same
+        self.x, self.dx = (fmi2Real * self.n)(), (fmi2Real * self.n)()
+
+    def initialize(self, parameters, t_end):
+        self.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
+        self.fmu.enterInitializationMode()
+        for variable, value in parameters.items():
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
+                      "String": self.fmu.setString}[self.variables[variable].type]
+            setter([self.variables[variable].valueReference], [value])
+        self.fmu.exitInitializationMode()
+        while self.fmu.newDiscreteStates()[0]:  # event mode until no new discrete states are needed
+            pass
+        self.fmu.enterContinuousTimeMode()
+        return self
+
+    def refs(self, names):
+        return [self.variables[n].valueReference for n in names]
+
+    def states(self):
+        self.fmu.getContinuousStates(self.x, self.n)
+        return list(self.x)
+
+    def set_time_and_states(self, t, x):
+        self.fmu.setTime(t)
+        self.x[:] = x
+        self.fmu.setContinuousStates(self.x, self.n)
+
+    def derivatives(self):
+        self.fmu.getDerivatives(self.dx, self.n)
+        return list(self.dx)
+
+    def free(self):
+        self.fmu.freeInstance()
+
+
+def me_closed_loop(setup, fmus, folder, rtol=1e-9):
+    """The scenario's plant and controller as ME FMUs, one ODE for solve_ivp: (t, z, w) on the step grid.
+
+    At each evaluation: time and states to both, the plant's outputs (which
+    depend on no input) to the controller, the controller's actuation back to
+    the plant, then both sets of derivatives.
+    """
+    scenario = setup.scenario
+    plant = MeInstance(fmus["FlappingPlant"], "plant", folder / "plant")
+    controller = MeInstance(fmus[setup.controller_model], "controller", folder / "controller")
+    try:
+        plant.initialize(dict(setup.plant), scenario.t_end)
+        controller.initialize(dict(setup.controller), scenario.t_end)
+        forward = [c for c in setup.system.connections if c.target.startswith("controller.")]
+        back = [c for c in setup.system.connections if c.target.startswith("plant.")]
+        assert all(not c.functions for c in setup.system.connections)  # no delay or noise blocks in ME
+        plant_out, controller_in = (plant.refs([c.source.split(".")[1] for c in forward]),
+                                    controller.refs([c.target.split(".")[1] for c in forward]))
+        controller_out, plant_in = (controller.refs([c.source.split(".")[1] for c in back]),
+                                    plant.refs([c.target.split(".")[1] for c in back]))
+
+        def rhs(t, y):
+            plant.set_time_and_states(t, y[:plant.n])
+            controller.set_time_and_states(t, y[plant.n:])
+            controller.fmu.setReal(controller_in, plant.fmu.getReal(plant_out))
+            plant.fmu.setReal(plant_in, controller.fmu.getReal(controller_out))
+            return plant.derivatives() + controller.derivatives()
+
+        grid = np.arange(round(scenario.t_end / scenario.step) + 1) * scenario.step
+        solution = solve_ivp(rhs, (0.0, scenario.t_end), plant.states() + controller.states(), method="DOP853",
+                             rtol=rtol, atol=rtol, max_step=default_max_step(setup.frequency), t_eval=grid)
+        assert solution.success, solution.message
+        return solution.t, solution.y[0], solution.y[2]  # plant states: z, phi, w, phi_dot
+    finally:
+        plant.free()
+        controller.free()
+
+
+ME_LOOPS = {
+    "es": dict(),
+    "es-washout-low-pass-phase": dict(params={"controller.omega_h": 20.0, "controller.omega_l": 50.0,
+                                              "controller.phase": 0.3}),
+    "pid-hand": dict(controller="pid", pid_gains="hand"),  # rate_input = true: de/dt = w, as the reference
+}
+
+
+@pytest.mark.parametrize("options", ME_LOOPS.values(), ids=ME_LOOPS.keys())
+def test_me_controllers_closed_around_the_me_plant_match_the_reference(native_fmu_dir, tmp_path, options):
+    scenario = Scenario(t_end=2.0, native=True, **options)
+    fmus = {p.stem: p for p in native_fmu_dir.glob("*.fmu")}
+    t, z, w = me_closed_loop(scenario.setup, fmus, tmp_path)
+    solved, _ = reference(scenario)
+    assert np.allclose(t, solved.column("time"), rtol=0, atol=1e-12)
+    checks = compare_signals(t, z, w, solved.column("z"), solved.column("w"), scenario.setup.frequency)
+    assert all(c.passed for c in checks), checks
+    # the same ODE, DOP853 at rtol 1e-9 here and 1e-10 there: measured 2.5e-8 (PID) to 1.4e-6 (filters) of
+    # max|z|, shrinking with rtol (3e-10 at 1e-11 against 1e-12); 1e-5 is still 100x inside verify's 1e-3,
+    # so a term that differs from the reference's equations would show
+    assert checks[0].error <= 1e-5 * np.max(np.abs(solved.column("z"))), checks[0]
+
+
+def test_pid_in_model_exchange_refuses_a_differenced_rate_and_says_why(native_fmu_dir, tmp_path):
+    """Without rate_input, de/dt needs the sampled z that ME has not: fmi2Error at fmi2ExitInitializationMode."""
+    path = native_fmu_dir / "PidController.fmu"
+    refused = MeInstance(path, "pid", tmp_path / "refused")
+    try:
+        with pytest.raises(FMICallException) as error:
+            refused.initialize({"rate_input": False, "kd": 2e-3}, 1.0)
+    finally:
+        refused.free()
+    assert (error.value.function, error.value.status) == ("fmi2ExitInitializationMode", 3)
+    assert len(refused.messages) == 1, refused.messages  # one line naming the cause and the ways out
+    message = refused.messages[0]
+    assert "rate_input = false" in message and "Model Exchange" in message and "kd = 0" in message, message
+    # only that combination is refused: kd = 0 in ME, and the differenced rate in co-simulation
+    accepted = MeInstance(path, "pid", tmp_path / "kd0")
+    try:
+        accepted.initialize({"rate_input": False, "kd": 0.0}, 1.0)
+        assert not accepted.messages
+    finally:
+        accepted.free()
+    slave = FmuSlave(path, "pid")
+    try:
+        slave.instantiate({"rate_input": False, "kd": 2e-3}, 0.0, 1.0)
+    finally:
+        slave.close()
+
+
+# --- the native host (tests/native_host/host.c), built here for other platforms and link options ----
+
+def compile_host(compiler, target, libraries=()):
+    result = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{fmi_headers()}",
+                             "-o", str(target), str(HOST_SOURCE), *libraries], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return target
+
+
+def run_host_binary(command, env):
+    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return np.loadtxt(result.stdout.splitlines(), unpack=True)
+
+
+# --- 3. sources: fmpy's CMake build of sources/ ------------------------------------------------
+
+CMAKE_C99 = {"CMAKE_C_STANDARD:STRING": "99", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
+"""ISO C99 without GNU extensions, the dialect our own build compiles (fmus/compiler.py)."""
+PAIR = ("FlappingPlant", "EsController")
+CMAKE_MISSING = "cmake is not installed: fmpy's compile (fmpy.build) needs it"
+
+
+def rebuild_from_sources(fmu, folder, cmake_options):
+    """A copy of ``fmu`` without its binaries, compiled again by fmpy.build (CMake, as `fmpy compile`)."""
+    from fmpy.build import build_platform_binary
+    from fmpy.util import create_zip_archive
+
+    unzipped = folder / "unzipped"
+    extract(str(fmu), unzipdir=str(unzipped))
+    shutil.rmtree(unzipped / "binaries")
+    (folder / "build").mkdir(parents=True)
+    build_platform_binary(unzipped, build_dir=folder / "build", cmake_options=dict(cmake_options))
+    target = folder / fmu.name
+    create_zip_archive(str(target), str(unzipped))
+    return target
+
+
+@pytest.fixture(scope="module")
+def rebuilt(native_fmu_dir, tmp_path_factory):
+    """{model: .fmu} of the plant and the ES controller rebuilt from their sources in ISO C99."""
+    if shutil.which("cmake") is None:
+        pytest.skip(CMAKE_MISSING)
+    folder = tmp_path_factory.mktemp("rebuilt")
+    with ThreadPoolExecutor(2) as pool:  # two CMake builds, one per core
+        built = pool.map(lambda name: rebuild_from_sources(native_fmu_dir / f"{name}.fmu", folder / name,
+                                                           CMAKE_C99), PAIR)
+        return dict(zip(PAIR, built))
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason=CMAKE_MISSING)
+@pytest.mark.xfail(strict=True, raises=subprocess.CalledProcessError, reason=(
+    "fmus/c/front.c defines a static finite(), which glibc's and mingw-w64's math.h also declare outside strict "
+    "ISO C (CMake's default dialect is gnu17): front.c does not compile until it is renamed"))
+def test_fmpy_compile_builds_the_sources_in_cmakes_default_dialect(native_fmu_dir, tmp_path):
+    rebuild_from_sources(native_fmu_dir / "TransportDelay.fmu", tmp_path, {})  # what `fmpy compile` does
+
+
+def test_binaries_compiled_from_the_sources_give_the_same_numbers(native_fmu_dir, rebuilt):
+    for name, fmu in rebuilt.items():
+        with zipfile.ZipFile(fmu) as archive:
+            assert f"binaries/linux64/{name}.so" in archive.namelist()
+    scenario = Scenario(t_end=1.0)
+    ours = simulate(scenario.setup.system, {m: native_fmu_dir / f"{m}.fmu" for m in PAIR}, scenario.step, 1.0)
+    theirs = simulate(scenario.setup.system, rebuilt, scenario.step, 1.0)
+    # the same C in IEEE double, no contraction (x86-64 has no FMA without -march): the same bits at -O3 or -O2
+    assert theirs.status == "ok" and np.array_equal(theirs.data, ours.data)
+
+
+@pytest.fixture(scope="module")
+def host_with_libm(tmp_path_factory):
+    """The native host linked with libm: fmpy's CMake template links no libm into the FMU binaries it builds
+    (they leave sin, cos, ... to the process), so a host without libm cannot load them at all."""
+    if find_compiler() is None or fmi_headers() is None:
+        pytest.skip("no C compiler or FMI headers: the native host cannot be built")
+    return compile_host(find_compiler(), tmp_path_factory.mktemp("host_libm") / "host",
+                        ["-ldl", "-Wl,--no-as-needed", "-lm"])
+
+
+@pytest.mark.parametrize("binaries", [
+    "ours",
+    pytest.param("rebuilt", marks=pytest.mark.xfail(strict=True, reason=(
+        "a build from the sources exports every internal symbol (hv_model_info, hv_backend, ...): opened "
+        "RTLD_GLOBAL, the second FMU binds to the first one's and refuses its own GUID; the sources should "
+        "give them hidden visibility (fmus/c/front.h, native.h, physics.h, model_interface.h)"))),
+])
+def test_two_native_fmus_opened_rtld_global_keep_their_own_symbols(native_fmu_dir, host_with_libm, tmp_path,
+                                                                   request, binaries):
+    if binaries == "rebuilt":
+        fmus = request.getfixturevalue("rebuilt")
+    else:
+        fmus = {m: native_fmu_dir / f"{m}.fmu" for m in PAIR}
+    folders = [tmp_path / name for name in PAIR]
+    for name, folder in zip(PAIR, folders):
+        extract(str(fmus[name]), unzipdir=str(folder))
+    env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}
+    local = run_host_binary([str(host_with_libm), *host_arguments(*folders, 2e-3, 500)], env)
+    shared = run_host_binary([str(host_with_libm), *host_arguments(*folders, 2e-3, 500)],
+                             {**env, "HOST_RTLD_GLOBAL": "1"})
+    assert np.array_equal(shared, local)
+
+
+# --- 4. win64: the native host cross-compiled, under wine --------------------------------------
+
+WIN64_REL = 1e-12
+"""Linux against win64 numbers, relative to max|signal|.  The win64 DLLs take sin, cos, exp and expm1 from
+mingw-w64's libm, linked in statically, so under wine they compute what they compute on Windows (atan
+excepted, from msvcrt.dll: used only with smooth_n > 0, not in this case).  That libm differs from
+glibc's by 1 ulp on about 2.5 % of the sin and cos values at the flapping phases and on up to 17 % of
+expm1 values (measured on 2e5 arguments); the loop damps such differences rather than growing them:
+over the 10 s paper case they came to 9e-16 of max|z| and 1.8e-15 of max|w|.  1e-12 leaves three
+orders of magnitude for other libm versions and is nine below verify's 1e-3: a wrong function, not
+rounding, would exceed it."""
+
+
+def find_wine():
+    """The wine loader of 64-bit programs, or None."""
+    for candidate in (shutil.which("wine64"), "/usr/lib/wine/wine64", shutil.which("wine")):
+        if candidate and os.path.isfile(candidate) and os.access(candidate, os.X_OK):
+            return candidate
+    return None
+
+
+@pytest.fixture(scope="module")
+def wine(tmp_path_factory):
+    """(wine loader, environment with a fresh WINEPREFIX of this session); its wineserver is stopped after."""
+    if missing_reason("win64") is not None:
+        pytest.skip(f"{missing_reason('win64')}: no win64 DLLs or host to run")
+    loader = find_wine()
+    if loader is None:
+        pytest.skip("wine64 is not installed (wine64 on PATH or /usr/lib/wine/wine64; Debian package wine64): "
+                    "the win64 DLLs cannot be run here")
+    prefix = tmp_path_factory.mktemp("wineprefix")
+    env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "HOME": str(prefix), "WINEPREFIX": str(prefix),
+           "WINEDEBUG": "-all"}
+    yield loader, env
+    server = shutil.which("wineserver") or os.path.join(os.path.dirname(loader), "wineserver")
+    if os.access(server, os.X_OK):
+        subprocess.run([server, "-k"], env=env, capture_output=True, timeout=60)  # this prefix's server only
+
+
+def test_win64_dlls_under_wine_give_the_linux64_numbers(native_fmu_dir, tmp_path, wine):
+    loader, wine_env = wine
+    plant, es = tmp_path / "plant", tmp_path / "es"
+    for folder, name in ((plant, "FlappingPlant"), (es, "EsController")):
+        with zipfile.ZipFile(native_fmu_dir / f"{name}.fmu") as archive:
+            archive.extractall(folder)
+        assert (folder / "binaries" / "win64" / f"{name}.dll").is_file()
+    linux_host = compile_host(find_compiler("linux64"), tmp_path / "host", ["-ldl"])
+    windows_host = compile_host(find_compiler("win64"), tmp_path / "host.exe")
+    arguments = host_arguments(plant, es, 2e-3, 5000)  # the paper case, 10 s
+    linux = run_host_binary([str(linux_host), *arguments], {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"})
+    # wine maps drive Z: to /: the Windows host gets Windows paths to the same extracted folders
+    windows_arguments = [f"Z:{a}" if a in (str(plant), str(es)) else a for a in arguments]
+    windows = run_host_binary([loader, str(windows_host), *windows_arguments], wine_env)
+    assert windows.shape == linux.shape == (3, 5001)
+    assert np.array_equal(windows[0], linux[0])  # the same times: strtod and printf agree exactly
+    for row, name in ((1, "z"), (2, "w")):
+        difference = np.max(np.abs(windows[row] - linux[row]))
+        assert difference <= WIN64_REL * np.max(np.abs(linux[row])), (name, difference)
+
+
+# --- 5. hoverfmu verify --all --native ----------------------------------------------------------
+
+def test_verify_all_native_passes_every_stored_trace(native_fmu_dir, capsys):
+    from hoverfmu.cosim.cli import main
+
+    n = len(stored_names())
+    assert n >= 16  # issue 9: 16 of 16
+    assert main(["verify", "--all", "--native", "--fmu-dir", str(native_fmu_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "verify (native FMUs)" in out and f"{n} of {n} scenarios pass" in out, out
