@@ -45,7 +45,7 @@ from .python_host import python_record
 FRONT_SOURCES = ("front.c", "platform.c")
 PYTHONFMU_SOURCES = FRONT_SOURCES + ("pythonfmu_backend.c", "python_loader.c", "exit_cleanup.c")
 NATIVE_SOURCES = FRONT_SOURCES + ("native.c", "physics.c")
-NATIVE_HEADERS = ("front.h", "platform.h", "native.h", "physics.h")
+NATIVE_HEADERS = ("front.h", "platform.h", "native.h", "physics.h", "visibility.h")
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 PYTHONFMU_RUNTIME = ("fmi2slave.py", "enums.py", "variables.py", "logmsg.py", "default_experiment.py", "_version.py")
 """pythonfmu's Python files that its binary's model needs at run time (the builder is not carried)."""

@@ -9,9 +9,9 @@
   trace; ES and PID closed around the ME plant (a scipy driver over fmpy's
   FMU2Model) against the reference solver; the PID's refusal of ME without a
   rate input.
-* Sources: fmpy's CMake build of ``sources/`` gives the same numbers; two
-  such builds opened RTLD_GLOBAL keep their own symbols (both strict xfails
-  today name the defect in the sources that they show).
+* Sources: fmpy's CMake build of ``sources/`` (in CMake's default C dialect)
+  gives the same numbers; two such builds opened RTLD_GLOBAL keep their own
+  symbols (the sources hide everything but the fmi2* functions).
 * win64: tests/native_host/host.c cross-compiled with mingw-w64 and run under
   wine on the win64 DLLs gives the linux64 numbers.
 * ``hoverfmu verify --all --native``: every stored trace passes.
@@ -385,9 +385,6 @@ def rebuilt(native_fmu_dir, tmp_path_factory):
 
 
 @pytest.mark.skipif(shutil.which("cmake") is None, reason=CMAKE_MISSING)
-@pytest.mark.xfail(strict=True, raises=subprocess.CalledProcessError, reason=(
-    "fmus/c/front.c defines a static finite(), which glibc's and mingw-w64's math.h also declare outside strict "
-    "ISO C (CMake's default dialect is gnu17): front.c does not compile until it is renamed"))
 def test_fmpy_compile_builds_the_sources_in_cmakes_default_dialect(native_fmu_dir, tmp_path):
     rebuild_from_sources(native_fmu_dir / "TransportDelay.fmu", tmp_path, {})  # what `fmpy compile` does
 
@@ -415,10 +412,7 @@ def host_with_libm(tmp_path_factory):
 
 @pytest.mark.parametrize("binaries", [
     "ours",
-    pytest.param("rebuilt", marks=pytest.mark.xfail(strict=True, reason=(
-        "a build from the sources exports every internal symbol (hv_model_info, hv_backend, ...): opened "
-        "RTLD_GLOBAL, the second FMU binds to the first one's and refuses its own GUID; the sources should "
-        "give them hidden visibility (fmus/c/front.h, native.h, physics.h, model_interface.h)"))),
+    "rebuilt",
 ])
 def test_two_native_fmus_opened_rtld_global_keep_their_own_symbols(native_fmu_dir, host_with_libm, tmp_path,
                                                                    request, binaries):

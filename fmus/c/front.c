@@ -152,6 +152,8 @@ static void deliver(const fmi2CallbackFunctions *to, const char *instance, fmi2S
         free(format);
 }
 
+#define NAME_SHOWN 300 /* characters of the instance name in a message */
+
 static void vlog(const fmi2CallbackFunctions *to, const char *instance, int logging_on, fmi2Status status,
                  const char *format, va_list args)
 {
@@ -160,7 +162,9 @@ static void vlog(const fmi2CallbackFunctions *to, const char *instance, int logg
 
     if (status < fmi2Warning && !logging_on)
         return;
-    n = snprintf(text, sizeof text, "%s '%s': ", hv_model_info.name, instance);
+    /* a long instance name is shortened, so that the message after it always fits */
+    n = snprintf(text, sizeof text, "%s '%.*s%s': ", hv_model_info.name, NAME_SHOWN, instance,
+                 strlen(instance) > NAME_SHOWN ? "..." : "");
     if (n < 0 || (size_t)n >= sizeof text)
         n = 0;
     vsnprintf(text + n, sizeof text - (size_t)n, format, args);
@@ -256,8 +260,21 @@ static fmi2Status refuse(HvInstance *s, const char *function, const char *format
     return finish(s, fmi2Error);
 }
 
-/* Find the instance and check its state; on failure *status holds the answer. */
-static HvInstance *enter(fmi2Component c, const char *function, int allowed, fmi2Status *status)
+static int is_cs(const HvInstance *s) { return s->type == fmi2CoSimulation; }
+
+static const char *interface_name(fmi2Type type)
+{
+    return type == fmi2CoSimulation ? "Co-Simulation" : "Model Exchange";
+}
+
+/* Which interface a function belongs to: both, Co-Simulation or Model Exchange only. */
+typedef enum { EITHER_INTERFACE, CS_ONLY, ME_ONLY } Interface;
+
+/* Find the instance, check its interface, then its state (so that a function
+   of the other interface is named as such, whatever the state); on failure
+   *status holds the answer. */
+static HvInstance *enter(fmi2Component c, const char *function, int allowed, Interface interface,
+                         fmi2Status *status)
 {
     HvInstance *s = find_live(c);
 
@@ -272,6 +289,10 @@ static HvInstance *enter(fmi2Component c, const char *function, int allowed, fmi
         *status = fmi2Fatal;
         return NULL;
     }
+    if ((interface == CS_ONLY && !is_cs(s)) || (interface == ME_ONLY && is_cs(s))) {
+        *status = refuse(s, function, "the instance is a %s one", interface_name(s->type));
+        return NULL;
+    }
     if (!(s->state & allowed)) {
         *status = refuse(s, function, "not allowed in state '%s'", state_name(s->state));
         return NULL;
@@ -279,13 +300,15 @@ static HvInstance *enter(fmi2Component c, const char *function, int allowed, fmi
     return s;
 }
 
-#define BEGIN(function, allowed) \
+#define BEGIN_FOR(function, allowed, interface) \
     fmi2Status status_; \
-    HvInstance *s = enter(c, function, allowed, &status_); \
+    HvInstance *s = enter(c, function, allowed, interface, &status_); \
     if (s == NULL) \
         return status_
 
-static int is_cs(const HvInstance *s) { return s->type == fmi2CoSimulation; }
+#define BEGIN(function, allowed) BEGIN_FOR(function, allowed, EITHER_INTERFACE)
+#define BEGIN_CS(function, allowed) BEGIN_FOR(function, allowed, CS_ONLY)
+#define BEGIN_ME(function, allowed) BEGIN_FOR(function, allowed, ME_ONLY)
 
 /* ---- checks of arguments --------------------------------------------------- */
 
@@ -468,7 +491,7 @@ static fmi2Status set_values(fmi2Component c, const char *function, HvType type,
     return finish(s, hv_backend.set(s->model, type, vr, nvr, values));
 }
 
-static int finite(double x) { return x == x && x <= 1.7976931348623157e308 && x >= -1.7976931348623157e308; }
+static int finite_number(double x) { return x == x && x <= 1.7976931348623157e308 && x >= -1.7976931348623157e308; }
 
 /* |a - b| within rounding of the times a master accumulates. */
 static int same_time(double a, double b, double scale)
@@ -605,7 +628,8 @@ static void log_before_instance(const fmi2CallbackFunctions *functions, const ch
 {
     char text[1800];
 
-    snprintf(text, sizeof text, "%s '%s': fmi2Instantiate: %s", hv_model_info.name, name, why);
+    snprintf(text, sizeof text, "%s '%.*s%s': fmi2Instantiate: %s", hv_model_info.name, NAME_SHOWN, name,
+             strlen(name) > NAME_SHOWN ? "..." : "", why);
     deliver(functions, name, fmi2Error, "logStatusError", text);
 }
 
@@ -695,12 +719,12 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 {
     char a[40], b[40];
     BEGIN("fmi2SetupExperiment", HV_INSTANTIATED);
-    if (toleranceDefined && !(finite(tolerance) && tolerance > 0.0))
+    if (toleranceDefined && !(finite_number(tolerance) && tolerance > 0.0))
         return refuse(s, "fmi2SetupExperiment", "tolerance = %s must be finite and > 0",
                       hv_short_real(tolerance, a, sizeof a));
-    if (!finite(startTime))
+    if (!finite_number(startTime))
         return refuse(s, "fmi2SetupExperiment", "startTime = %s is not finite", hv_short_real(startTime, a, sizeof a));
-    if (stopTimeDefined && !(finite(stopTime) && stopTime >= startTime))
+    if (stopTimeDefined && !(finite_number(stopTime) && stopTime >= startTime))
         return refuse(s, "fmi2SetupExperiment", "stopTime = %s must be finite and >= startTime = %s",
                       hv_short_real(stopTime, a, sizeof a), hv_short_real(startTime, b, sizeof b));
     s->start_time = s->time = startTime;
@@ -933,8 +957,17 @@ static const char serial_magic[8] = { 'H', 'V', 'F', 'M', 'U', 'S', 'T', '1' };
 
 typedef struct {
     double time, start_time, stop_time;
-    int state, stop_defined;
+    int state, stop_defined, type; /* type: the interface of the instance that saved it */
 } FrontFields;
+
+/* The life-cycle states an instance of the interface type can be saved in. */
+static int savable_state(int state, int type)
+{
+    int common = HV_INSTANTIATED | HV_INITIALIZATION_MODE | HV_TERMINATED | HV_ERROR;
+    int own = type == fmi2CoSimulation ? HV_STEP_COMPLETE : HV_EVENT_MODE | HV_CONTINUOUS_TIME_MODE;
+
+    return state > 0 && (state & (state - 1)) == 0 && (state & (common | own)) != 0;
+}
 
 static unsigned long long fnv1a(const unsigned char *bytes, size_t size)
 {
@@ -974,6 +1007,7 @@ static fmi2Status serialize(HvInstance *s, const char *function, Snapshot *snaps
     fields.stop_time = snapshot->stop_time;
     fields.state = (int)snapshot->state;
     fields.stop_defined = snapshot->stop_defined;
+    fields.type = (int)s->type;
     length = payload_size;
     p = bytes;
     memcpy(p, serial_magic, sizeof serial_magic);
@@ -1064,6 +1098,13 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     memcpy(&hash, bytes + size - sizeof hash, sizeof hash);
     if (hash != fnv1a(bytes, size - sizeof hash))
         return refuse(s, "fmi2DeSerializeFMUstate", "the bytes are damaged (checksum differs)");
+    if (fields.type != (int)s->type && (fields.type == fmi2CoSimulation || fields.type == fmi2ModelExchange))
+        return refuse(s, "fmi2DeSerializeFMUstate", "the bytes are a %s state; this instance is %s",
+                      interface_name((fmi2Type)fields.type), interface_name(s->type));
+    if (fields.type != (int)s->type || !savable_state(fields.state, fields.type) || !finite_number(fields.time)
+        || !finite_number(fields.start_time) || (fields.stop_defined != 0 && fields.stop_defined != 1)
+        || (fields.stop_defined && !finite_number(fields.stop_time)))
+        return refuse(s, "fmi2DeSerializeFMUstate", "the bytes do not hold a valid life-cycle state");
     snapshot = target_snapshot(s, FMUstate, "fmi2DeSerializeFMUstate", &status);
     if (snapshot == NULL)
         return status;
@@ -1096,7 +1137,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
-    BEGIN("fmi2SetRealInputDerivatives", HV_INSTANTIATED | HV_INITIALIZATION_MODE | HV_STEP_COMPLETE);
+    BEGIN_CS("fmi2SetRealInputDerivatives", HV_INSTANTIATED | HV_INITIALIZATION_MODE | HV_STEP_COMPLETE);
     (void)vr; (void)order; (void)value;
     if (nvr == 0)
         return fmi2OK;
@@ -1106,7 +1147,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
-    BEGIN("fmi2GetRealOutputDerivatives", HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR);
+    BEGIN_CS("fmi2GetRealOutputDerivatives", HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR);
     (void)vr; (void)order; (void)value;
     if (nvr == 0)
         return fmi2OK;
@@ -1118,14 +1159,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     char a[40], b[40];
     fmi2Status status;
-    BEGIN("fmi2DoStep", HV_STEP_COMPLETE);
+    BEGIN_CS("fmi2DoStep", HV_STEP_COMPLETE);
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!is_cs(s))
-        return refuse(s, "fmi2DoStep", "the instance is a Model Exchange one");
-    if (!(finite(communicationStepSize) && communicationStepSize > 0.0))
+    if (!(finite_number(communicationStepSize) && communicationStepSize > 0.0))
         return refuse(s, "fmi2DoStep", "communicationStepSize = %s s must be finite and > 0",
                       hv_short_real(communicationStepSize, a, sizeof a));
-    if (!finite(currentCommunicationPoint) || !same_time(currentCommunicationPoint, s->time, communicationStepSize))
+    if (!finite_number(currentCommunicationPoint) || !same_time(currentCommunicationPoint, s->time, communicationStepSize))
         return refuse(s, "fmi2DoStep", "currentCommunicationPoint = %s s is not where the last step ended, %s s",
                       hv_short_real(currentCommunicationPoint, a, sizeof a), hv_short_real(s->time, b, sizeof b));
     if (s->stop_defined && currentCommunicationPoint + communicationStepSize > s->stop_time
@@ -1141,89 +1180,96 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    BEGIN("fmi2CancelStep", ALIVE);
+    BEGIN_CS("fmi2CancelStep", ALIVE);
     return refuse(s, "fmi2CancelStep", "no step is in progress (fmi2DoStep never returns fmi2Pending)");
 }
 
 #define STATUS_STATES (HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR)
 
-static fmi2Status status_value(fmi2Component c, const char *function, const void *value, HvInstance **out)
+static const char *const status_kinds[] = { "fmi2DoStepStatus", "fmi2PendingStatus", "fmi2LastSuccessfulTime",
+                                            "fmi2Terminated" };
+
+/* The checks common to the fmi2Get*Status functions: NULL if the call was refused. */
+static HvInstance *status_query(fmi2Component c, const char *function, int kind, const void *value,
+                                fmi2Status *status)
 {
-    BEGIN(function, STATUS_STATES);
-    *out = s;
-    if (!is_cs(s))
-        return refuse(s, function, "the instance is a Model Exchange one");
-    if (value == NULL)
-        return refuse(s, function, "value is NULL");
-    return fmi2OK;
+    HvInstance *s = enter(c, function, STATUS_STATES, CS_ONLY, status);
+
+    if (s == NULL)
+        return NULL;
+    if (value == NULL) {
+        *status = refuse(s, function, "value is NULL");
+        return NULL;
+    }
+    if (kind < (int)fmi2DoStepStatus || kind > (int)fmi2Terminated) {
+        *status = refuse(s, function, "%d is not an fmi2StatusKind", kind);
+        return NULL;
+    }
+    return s;
+}
+
+/* fmi2Discard, with the reason, for a status this FMU does not have (FMI 2.0 section 4.2.3). */
+static fmi2Status unavailable(HvInstance *s, const char *function, fmi2StatusKind kind)
+{
+    if (kind == fmi2DoStepStatus || kind == fmi2PendingStatus)
+        hv_log(s, fmi2Discard, "%s: %s is not available: fmi2DoStep runs synchronously and never returns "
+               "fmi2Pending", function, status_kinds[kind]);
+    else
+        hv_log(s, fmi2Discard, "%s: %s is not a status this function reports", function, status_kinds[kind]);
+    return fmi2Discard;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    HvInstance *instance = NULL;
-    fmi2Status status = status_value(c, "fmi2GetStatus", value, &instance);
-    (void)s;
-    return status != fmi2OK ? status : fmi2Discard; /* no asynchronous step, nothing to report */
+    fmi2Status status;
+    HvInstance *instance = status_query(c, "fmi2GetStatus", (int)s, value, &status);
+
+    return instance == NULL ? status : unavailable(instance, "fmi2GetStatus", s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    HvInstance *instance = NULL;
-    fmi2Status status = status_value(c, "fmi2GetRealStatus", value, &instance);
-    if (status != fmi2OK)
+    fmi2Status status;
+    HvInstance *instance = status_query(c, "fmi2GetRealStatus", (int)s, value, &status);
+
+    if (instance == NULL)
         return status;
     if (s != fmi2LastSuccessfulTime)
-        return fmi2Discard;
+        return unavailable(instance, "fmi2GetRealStatus", s);
     *value = instance->time;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    HvInstance *instance = NULL;
-    fmi2Status status = status_value(c, "fmi2GetIntegerStatus", value, &instance);
-    (void)s;
-    return status != fmi2OK ? status : fmi2Discard;
+    fmi2Status status;
+    HvInstance *instance = status_query(c, "fmi2GetIntegerStatus", (int)s, value, &status);
+
+    return instance == NULL ? status : unavailable(instance, "fmi2GetIntegerStatus", s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    HvInstance *instance = NULL;
-    fmi2Status status = status_value(c, "fmi2GetBooleanStatus", value, &instance);
-    if (status != fmi2OK)
+    fmi2Status status;
+    HvInstance *instance = status_query(c, "fmi2GetBooleanStatus", (int)s, value, &status);
+
+    if (instance == NULL)
         return status;
     if (s != fmi2Terminated)
-        return fmi2Discard;
+        return unavailable(instance, "fmi2GetBooleanStatus", s);
     *value = fmi2False; /* the FMU never asks to end the simulation */
     return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    HvInstance *instance = NULL;
-    fmi2Status status = status_value(c, "fmi2GetStringStatus", value, &instance);
-    (void)s;
-    return status != fmi2OK ? status : fmi2Discard;
+    fmi2Status status;
+    HvInstance *instance = status_query(c, "fmi2GetStringStatus", (int)s, value, &status);
+
+    return instance == NULL ? status : unavailable(instance, "fmi2GetStringStatus", s);
 }
 
 /* ---- FMI functions: Model Exchange ------------------------------------------------ */
-
-static HvInstance *enter_me(fmi2Component c, const char *function, int allowed, fmi2Status *status)
-{
-    HvInstance *s = enter(c, function, allowed, status);
-
-    if (s != NULL && is_cs(s)) {
-        *status = refuse(s, function, "the instance is a Co-Simulation one");
-        return NULL;
-    }
-    return s;
-}
-
-#define BEGIN_ME(function, allowed) \
-    fmi2Status status_; \
-    HvInstance *s = enter_me(c, function, allowed, &status_); \
-    if (s == NULL) \
-        return status_
 
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
@@ -1236,7 +1282,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 {
     BEGIN_ME("fmi2NewDiscreteStates", HV_EVENT_MODE);
     if (eventInfo == NULL)
-        return refuse(s, "fmi2NewDiscreteStates", "fmi2eventInfo is NULL");
+        return refuse(s, "fmi2NewDiscreteStates", "eventInfo is NULL");
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
@@ -1271,7 +1317,7 @@ fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
     char a[40];
     fmi2Status status;
     BEGIN_ME("fmi2SetTime", HV_EVENT_MODE | HV_CONTINUOUS_TIME_MODE);
-    if (!finite(time))
+    if (!finite_number(time))
         return refuse(s, "fmi2SetTime", "time = %s is not finite", hv_short_real(time, a, sizeof a));
     status = hv_backend.set_time(s->model, time);
     if (status == fmi2OK)
@@ -1302,7 +1348,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
     if (!state_count_ok(s, "fmi2SetContinuousStates", x, nx, &status))
         return status;
     for (i = 0; i < nx; i++)
-        if (!finite(x[i]))
+        if (!finite_number(x[i]))
             return refuse(s, "fmi2SetContinuousStates", "%s = %s is not finite",
                           hv_model_info.variables[hv_model_info.states[i]].name, hv_short_real(x[i], a, sizeof a));
     return finish(s, hv_backend.set_states(s->model, x));

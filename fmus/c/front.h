@@ -21,6 +21,7 @@
 #include <stddef.h>
 
 #include "fmi2Functions.h"
+#include "visibility.h"
 
 /* ---- the variable table (generated from VARIABLES) ----------------------- */
 
@@ -51,7 +52,7 @@ typedef struct {
     int needs_resources;            /* the back end reads the FMU's resources folder */
 } HvModelInfo;
 
-extern const HvModelInfo hv_model_info; /* model_interface.c */
+HV_INTERNAL extern const HvModelInfo hv_model_info; /* model_interface.c */
 
 /* ---- life-cycle states (FMI 2.0 sections 3.2.3 and 4.2.4) ----------------- */
 
@@ -102,23 +103,23 @@ typedef struct {
     fmi2Status (*get_derivatives)(void *model, fmi2Real dx[]);
 } HvBackend;
 
-extern const HvBackend hv_backend; /* native.c or pythonfmu_backend.c */
+HV_INTERNAL extern const HvBackend hv_backend; /* native.c or pythonfmu_backend.c */
 
 /* ---- services of the front for the back ends ------------------------------ */
 
 /* Log a message as text (printf-style arguments) through the importer's
    logger: warnings and errors always, other statuses only with logging on.
    The text is prefixed "<model> '<instance>': ". */
-void hv_log(HvInstance *front, fmi2Status status, const char *format, ...);
+HV_INTERNAL void hv_log(HvInstance *front, fmi2Status status, const char *format, ...);
 /* hv_log with fmi2Error; returns fmi2Error. */
-fmi2Status hv_log_error(HvInstance *front, const char *format, ...);
+HV_INTERNAL fmi2Status hv_log_error(HvInstance *front, const char *format, ...);
 /* Pass a finished message on unchanged (pythonfmu's messages carry their own prefix). */
-void hv_pass_on(HvInstance *front, fmi2Status status, const char *category, const char *text);
-const char *hv_instance_name(const HvInstance *front);
-const fmi2CallbackFunctions *hv_callbacks(const HvInstance *front);
-int hv_logging_on(const HvInstance *front);
+HV_INTERNAL void hv_pass_on(HvInstance *front, fmi2Status status, const char *category, const char *text);
+HV_INTERNAL const char *hv_instance_name(const HvInstance *front);
+HV_INTERNAL const fmi2CallbackFunctions *hv_callbacks(const HvInstance *front);
+HV_INTERNAL int hv_logging_on(const HvInstance *front);
 /* The shortest "%g" text that reads back as value ("nan", "inf", "-inf"), as
    fmus/common/variables.py short_real: both kinds word their messages alike. */
-const char *hv_short_real(double value, char *out, size_t size);
+HV_INTERNAL const char *hv_short_real(double value, char *out, size_t size);
 
 #endif

@@ -15,6 +15,7 @@
 
 #include "front.h"
 #include "model_interface.h"
+#include "visibility.h"
 
 typedef struct {
     double *data;   /* data[start .. start + length) in use */
@@ -41,22 +42,22 @@ typedef struct {
 
 /* ---- implemented by each model -------------------------------------------- */
 
-extern const size_t hv_model_state_size;
+HV_INTERNAL extern const size_t hv_model_state_size;
 /* End of the initialization: set the internal state from the parameters. */
-fmi2Status hv_model_initialize(HvNative *m);
+HV_INTERNAL fmi2Status hv_model_initialize(HvNative *m);
 /* Co-Simulation: advance over [t, t + h]. */
-fmi2Status hv_model_step(HvNative *m, double t, double h);
+HV_INTERNAL fmi2Status hv_model_step(HvNative *m, double t, double h);
 /* The outputs at m->time (Co-Simulation: for the coming step; Model Exchange: instantaneous). */
-fmi2Status hv_model_outputs(HvNative *m);
+HV_INTERNAL fmi2Status hv_model_outputs(HvNative *m);
 /* Model Exchange: the derivatives of the states (hv_model_info.states) at m->time. */
-void hv_model_derivatives(HvNative *m, double dx[]);
+HV_INTERNAL void hv_model_derivatives(HvNative *m, double dx[]);
 
 /* ---- services of native.c for the models ----------------------------------- */
 
 /* Append (t, u) to m->samples; 0 when out of memory. */
-int hv_samples_push(HvNative *m, double t, double u);
+HV_INTERNAL int hv_samples_push(HvNative *m, double t, double u);
 /* Drop the first n pairs. */
-void hv_samples_drop(HvNative *m, size_t n);
+HV_INTERNAL void hv_samples_drop(HvNative *m, size_t n);
 #define HV_SAMPLE_T(m, k) ((m)->samples.data[(m)->samples.start + 2 * (k)])
 #define HV_SAMPLE_U(m, k) ((m)->samples.data[(m)->samples.start + 2 * (k) + 1])
 #define HV_SAMPLE_COUNT(m) ((m)->samples.length / 2)

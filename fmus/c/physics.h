@@ -10,6 +10,7 @@
 
 #ifndef HOVERFMU_PHYSICS_H
 #define HOVERFMU_PHYSICS_H
+#include "visibility.h"
 
 #define HV_PI 3.141592653589793 /* math.pi */
 
@@ -21,15 +22,15 @@ typedef struct {
     double tau, bias, amp_sin, amp_cos, omega; /* tau + bias + amp_sin*sin(omega t) + amp_cos*cos(omega t) */
 } HvActuation;
 
-double hv_abs_rate(double phi_dot, double smooth_n);
-void hv_plant_accelerations(double w, double phi_dot, double tau, const HvCoefficients *k, double g,
+HV_INTERNAL double hv_abs_rate(double phi_dot, double smooth_n);
+HV_INTERNAL void hv_plant_accelerations(double w, double phi_dot, double tau, const HvCoefficients *k, double g,
                             double smooth_n, double *w_dot, double *phi_ddot);
-double hv_lift_to_weight(double phi_dot, double kL, double g);
-double hv_harmonic_input(double t, const HvActuation *u);
+HV_INTERNAL double hv_lift_to_weight(double phi_dot, double kL, double g);
+HV_INTERNAL double hv_harmonic_input(double t, const HvActuation *u);
 /* Substeps of at most max_substep for a step h, as a double (it may be huge). */
-double hv_substep_count(double h, double max_substep);
+HV_INTERNAL double hv_substep_count(double h, double max_substep);
 /* state = (z, phi, w, phi_dot), advanced from t to t + h in place; n substeps. */
-void hv_integrate_plant(double state[4], double t, double h, const HvActuation *u, const HvCoefficients *k,
+HV_INTERNAL void hv_integrate_plant(double state[4], double t, double h, const HvActuation *u, const HvCoefficients *k,
                         double n, double g, double smooth_n);
 
 typedef enum { HV_OBJECTIVE_Z2, HV_OBJECTIVE_WDOT2, HV_OBJECTIVE_EXTERNAL } HvObjective;
@@ -38,16 +39,16 @@ typedef struct {
     double K, a, omega, omega_h, omega_l, phase;
 } HvEsGains;
 
-double hv_es_objective(HvObjective kind, double z, double w_dot, double external);
-double hv_es_actuation(double t, double tau_hat, double a, double omega);
+HV_INTERNAL double hv_es_objective(HvObjective kind, double z, double w_dot, double external);
+HV_INTERNAL double hv_es_actuation(double t, double tau_hat, double a, double omega);
 /* rates[3] = (tau_hat', eta', xi') */
-void hv_es_rates(double t, double J, double tau_hat, double eta, double xi, const HvEsGains *p, double rates[3]);
+HV_INTERNAL void hv_es_rates(double t, double J, double tau_hat, double eta, double xi, const HvEsGains *p, double rates[3]);
 /* states[3] = (tau_hat, eta, xi) advanced over [t, t+h] with J held; actuation[3] = (bias, amp_sin, amp_cos). */
-void hv_es_step(double t, double h, double states[3], double J, const HvEsGains *p, double actuation[3]);
+HV_INTERNAL void hv_es_step(double t, double h, double states[3], double J, const HvEsGains *p, double actuation[3]);
 
-double hv_pid_amplitude(double e, double integral, double e_dot, double kp, double ki, double kd, double U0);
-double hv_pid_actuation(double t, double U, double I_F, double omega);
+HV_INTERNAL double hv_pid_amplitude(double e, double integral, double e_dot, double kp, double ki, double kd, double U0);
+HV_INTERNAL double hv_pid_actuation(double t, double U, double I_F, double omega);
 
-int hv_finite(double x);
+HV_INTERNAL int hv_finite(double x);
 
 #endif

@@ -8,9 +8,10 @@
 #define HOVERFMU_PLATFORM_H
 
 #include <stddef.h>
+#include "visibility.h"
 
 /* One process-wide lock (statically initialized, so usable from the first call). */
-void hv_lock(void);
-void hv_unlock(void);
+HV_INTERNAL void hv_lock(void);
+HV_INTERNAL void hv_unlock(void);
 
 #endif

@@ -18,18 +18,19 @@
 #define HOVERFMU_PYTHONFMU_H
 
 #include <stddef.h>
+#include "visibility.h"
 
 /* Path of this library with its last `levels` components dropped (0: only
    ".so"), followed by tail; 0 and the reason in out on failure. */
-int hv_path_beside(char *out, size_t size, int levels, const char *tail);
+HV_INTERNAL int hv_path_beside(char *out, size_t size, int levels, const char *tail);
 
 /* Make Python available to pythonfmu's binary; 0 and the reason on failure.
    Sets *host_python when the process had its own interpreter. */
-int hv_prepare_python(int *host_python, char *why, size_t size);
+HV_INTERNAL int hv_prepare_python(int *host_python, char *why, size_t size);
 
 /* After the real binary is loaded: remember its clean-up function. */
-void hv_exit_cleanup_init(void *real_library, int host_python);
+HV_INTERNAL void hv_exit_cleanup_init(void *real_library, int host_python);
 /* An instance was created (+1) or freed (-1); fatal: it ended in fmi2Fatal. */
-void hv_count_instance(int change, int fatal);
+HV_INTERNAL void hv_count_instance(int change, int fatal);
 
 #endif

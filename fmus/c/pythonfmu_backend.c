@@ -11,11 +11,20 @@
  * pythonfmu is always instantiated with logging on (it drops every message
  * otherwise); the front filters by the importer's flag, letting warnings
  * and errors through in any case.
+ *
+ * pythonfmu's fmi2Instantiate releases a reference to the loader module's
+ * globals that it does not own, and the model's constructor gives one back
+ * (see LOADER in fmus/build.py): two instantiations in that window at once,
+ * from two threads, free the globals (the next instance of the FMU then
+ * fails with "module has no attribute").  So instantiations take turns; a
+ * caller that holds the GIL lets it go while it waits, else the one inside
+ * could never finish.
  */
 
 #define _GNU_SOURCE
 
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -63,6 +72,48 @@ static const struct { const char *symbol; void *slot; } symbols[] = {
 
 static void *real_library = NULL;
 
+/* The Python C API functions the turn-taking needs (the process has Python once the binary is loaded). */
+static struct {
+    int (*is_initialized)(void);
+    int (*holds_gil)(void);
+    void *(*release_gil)(void);
+    void (*take_gil)(void *);
+} python;
+static pthread_mutex_t instantiating = PTHREAD_MUTEX_INITIALIZER;
+
+static void find_python_api(void)
+{
+    static const char *const names[] = { "Py_IsInitialized", "PyGILState_Check", "PyEval_SaveThread",
+                                         "PyEval_RestoreThread" };
+    void *slots[4];
+    size_t i;
+
+    for (i = 0; i < 4; i++)
+        slots[i] = dlsym(RTLD_DEFAULT, names[i]);
+    memcpy(&python.is_initialized, &slots[0], sizeof slots[0]); /* POSIX: object and function pointers */
+    memcpy(&python.holds_gil, &slots[1], sizeof slots[1]);
+    memcpy(&python.release_gil, &slots[2], sizeof slots[2]);
+    memcpy(&python.take_gil, &slots[3], sizeof slots[3]);
+}
+
+static void begin_instantiation(void)
+{
+    void *thread_state;
+
+    if (pthread_mutex_trylock(&instantiating) == 0)
+        return;
+    if (python.is_initialized != NULL && python.holds_gil != NULL && python.release_gil != NULL
+        && python.take_gil != NULL && python.is_initialized() && python.holds_gil()) {
+        thread_state = python.release_gil();
+        pthread_mutex_lock(&instantiating);
+        python.take_gil(thread_state);
+    } else {
+        pthread_mutex_lock(&instantiating);
+    }
+}
+
+static void end_instantiation(void) { pthread_mutex_unlock(&instantiating); }
+
 /* dlopen the real binary and resolve every function; on failure the reason. */
 static int open_real(char *why, size_t size)
 {
@@ -93,6 +144,7 @@ static int open_real(char *why, size_t size)
         memcpy(symbols[i].slot, &address, sizeof address);
     }
     hv_exit_cleanup_init(real_library, host_python);
+    find_python_api();
     return 1;
 }
 
@@ -154,6 +206,57 @@ static fmi2Status translate(Forward *f, fmi2Status status, const char *function)
 
 #define CALL(f, function, call) (f->fatal ? fmi2Fatal : translate(f, call, function))
 
+/* The first size - 1 bytes of a file (NUL-terminated), or 0 if it cannot be read. */
+static int read_start(const char *path, char *text, size_t size)
+{
+    FILE *file = fopen(path, "rb");
+    size_t n;
+
+    if (file == NULL)
+        return 0;
+    n = fread(text, 1, size - 1, file);
+    fclose(file);
+    text[n] = '\0';
+    return 1;
+}
+
+/* Whether resource_dir is this FMU's resources folder, else the reason: pythonfmu
+   would run whatever model its slavemodule.txt names behind this FMU's variable
+   table.  The model description beside the folder (FMI 2.0 places the folder
+   in the unzipped FMU) must carry this GUID; without one, slavemodule.txt must
+   name a module of this model. */
+static int own_resources(const char *resource_dir, char *why, size_t size)
+{
+    enum { START = 65536 }; /* the guid attribute is in the root element, near the start */
+    size_t n = strlen(hv_model_info.guid);
+    char path[4200], module[256];
+    char *text = (char *)malloc(START);
+
+    if (text == NULL) {
+        snprintf(why, size, "out of memory");
+        return 0;
+    }
+    snprintf(path, sizeof path, "%s/../modelDescription.xml", resource_dir);
+    if (read_start(path, text, START)) {
+        const char *guid = strstr(text, "guid=\"");
+        int same = guid != NULL && strncmp(guid + 6, hv_model_info.guid, n) == 0 && guid[6 + n] == '"';
+
+        free(text);
+        if (!same)
+            snprintf(why, size, "%.600s is the resources folder of another FMU (its modelDescription.xml does "
+                     "not have guid \"%s\")", resource_dir, hv_model_info.guid);
+        return same;
+    }
+    free(text);
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resource_dir);
+    n = strlen(hv_model_info.name);
+    if (read_start(path, module, sizeof module) && strncmp(module, hv_model_info.name, n) == 0 && module[n] == '_')
+        return 1;
+    snprintf(why, size, "%.600s/slavemodule.txt does not name a module of %s: fmuResourceLocation is not the "
+             "resources folder of this FMU", resource_dir, hv_model_info.name);
+    return 0;
+}
+
 static void *instantiate(HvInstance *front, fmi2Type type, const char *resource_dir, char *why, size_t size)
 {
     char module[4200];
@@ -174,6 +277,8 @@ static void *instantiate(HvInstance *front, fmi2Type type, const char *resource_
                  "folder of this FMU", resource_dir);
         return NULL;
     }
+    if (!own_resources(resource_dir, why, size))
+        return NULL;
     f = (Forward *)calloc(1, sizeof *f);
     if (f == NULL) {
         snprintf(why, size, "out of memory");
@@ -184,8 +289,10 @@ static void *instantiate(HvInstance *front, fmi2Type type, const char *resource_
     f->own.logger = relay;
     f->own.componentEnvironment = f;
     f->own.stepFinished = NULL;
+    begin_instantiation();
     f->component = real.Instantiate(hv_instance_name(front), fmi2CoSimulation, hv_model_info.guid, resource_dir,
                                     &f->own, fmi2False, fmi2True);
+    end_instantiation();
     if (f->component == NULL) {
         snprintf(why, size, "pythonfmu could not create the Python model (see its message above)");
         free(f);

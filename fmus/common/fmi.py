@@ -212,7 +212,9 @@ class HoverSlave(Fmi2Slave):
 def _give_back_loader_reference(resources):
     """Return the reference to the loader module's globals that pythonfmu 0.7 took (see the loader, built by
     fmus/build.py).  Runs once per construction: once per fmi2Instantiate, and once per fmi2Reset, where it
-    only keeps a module alive that lives as long as the process anyway."""
+    only keeps a module alive that lives as long as the process anyway.  The release and this give-back must
+    not interleave between threads (two releases first would free the globals): fmus/c/pythonfmu_backend.c
+    lets one fmi2Instantiate at a time into pythonfmu's binary."""
     if not resources:
         return
     record = Path(resources) / "slavemodule.txt"

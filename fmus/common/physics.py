@@ -101,8 +101,12 @@ def harmonic_input(t, tau, bias, amp_sin, amp_cos, omega):
 
 
 def substep_count(h, max_substep):
-    """Number of equal RK4 substeps of at most ``max_substep`` that cover a step ``h`` (both in s)."""
-    return max(1, ceil(h / max_substep - 1e-9))
+    """Number of equal RK4 substeps of at most ``max_substep`` that cover a step ``h`` (both in s).
+
+    inf when the ratio overflows (as the C twin gives), which any bound then refuses.
+    """
+    ratio = h / max_substep - 1e-9
+    return max(1, ceil(ratio)) if isfinite(ratio) else ratio
 
 
 def integrate_plant(state, t, h, actuation, coefficients, max_substep, g=G, smooth_n=0.0):

@@ -1,0 +1,24 @@
+"""The FMI 2.0 call-conformance suite of the hoverfmu FMUs, both kinds (issue 11).
+
+An importing tool's view: FMI 2.0 calls made through fmpy's low-level API
+(the raw ctypes functions of ``fmpy.fmi2.FMU2Slave``/``FMU2Model``), valid or
+not, in any order, each case in its own child process so that a crash, a hang
+or a corrupted heap is seen and counted instead of taking the suite down.
+
+- ``host.py``    the FMUs (extracted, raw functions loaded) and the recording
+                 host: every call's status and whether it logged a message,
+                 checked against what the case expects;
+- ``runner.py``  the fork-per-case scheduler and the child protocol (crash,
+                 hang, clean exit after ``gc.collect()`` and interpreter exit);
+- ``cases.py``   the explicit cases: every reproduction of issue 11 and what
+                 must stay right;
+- ``oracle.py``  the FMI 2.0 rules of the front as a Python model, which
+                 predicts every call's outcome;
+- ``fuzz.py``    seeded random call sequences, predicted by the oracle;
+- ``__main__.py`` ``python -m conformance JOB.json RESULTS.json`` (run with
+                 ``tests`` on ``PYTHONPATH``), what ``tests/test_conformance.py``
+                 starts;
+- ``valgrind.py`` reads the logs of a run under valgrind by their frames.
+
+docs/fmi-calls.md has the table of what each FMI function checks.
+"""

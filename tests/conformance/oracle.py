@@ -1,0 +1,471 @@
+"""The FMI 2.0 rules the FMUs follow, as a Python model that predicts the outcome of every call.
+
+Written from the standard's state tables (FMI 2.0 sections 3.2.3 and 4.2.4)
+and the contract of docs/fmi-calls.md, not from front.c:
+
+- a call not allowed in the instance's state, or with an invalid argument,
+  is refused: fmi2Error and a one-line message naming the call; the
+  instance goes into the state 'error' (getters, fmi2SetDebugLogging,
+  fmi2Reset, fmi2FreeInstance and the FMU-state functions stay allowed);
+- a refused call changes nothing else (a refused fmi2SetReal sets nothing);
+- parameters are settable in instantiated and initialization mode only
+  (none is tunable), inputs later too, outputs and locals never;
+- fmi2DoStep: step finite > 0, start the last end time (relative 1e-9),
+  end not beyond stopTime; fmi2SetupExperiment optional (start 0);
+- FMU states: only those this instance handed out; fmi2FreeFMUstate sets
+  *FMUstate = NULL and is a no-op for NULL; fmi2SetFMUstate restores the
+  life-cycle state, times and values too; serialized bytes are refused
+  unless they are an intact state of this FMU and interface;
+- fmi2Get*Status: fmi2Discard with a message for a status the FMU does not
+  have (no asynchronous steps);
+- a call on something that is no live instance: fmi2Error, no message.
+
+The model tracks every parameter's and input's value, so getters of those
+are predicted to the bit.  ``Oracle.predict(action)`` returns, per FMI call
+the action makes, ``(function, expectation, expected values or None)`` and
+applies the call's effects to the model.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+INSTANTIATED, INITIALIZATION, STEP_COMPLETE = "instantiated", "initialization mode", "step complete"
+EVENT, CONTINUOUS, TERMINATED, ERROR = "event mode", "continuous-time mode", "terminated", "error"
+INITIALIZED = {STEP_COMPLETE, EVENT, CONTINUOUS}
+ALIVE = {INSTANTIATED, INITIALIZATION, TERMINATED, ERROR} | INITIALIZED
+READABLE = ALIVE - {INSTANTIATED}
+
+ALLOWED = {
+    "fmi2SetDebugLogging": ALIVE, "fmi2SetupExperiment": {INSTANTIATED},
+    "fmi2EnterInitializationMode": {INSTANTIATED}, "fmi2ExitInitializationMode": {INITIALIZATION},
+    "fmi2Terminate": INITIALIZED, "fmi2Reset": ALIVE,
+    "fmi2GetReal": READABLE, "fmi2GetInteger": READABLE, "fmi2GetBoolean": READABLE, "fmi2GetString": READABLE,
+    "fmi2SetReal": {INSTANTIATED, INITIALIZATION} | INITIALIZED,
+    "fmi2SetInteger": {INSTANTIATED, INITIALIZATION, STEP_COMPLETE, EVENT},
+    "fmi2SetBoolean": {INSTANTIATED, INITIALIZATION, STEP_COMPLETE, EVENT},
+    "fmi2SetString": {INSTANTIATED, INITIALIZATION, STEP_COMPLETE, EVENT},
+    "fmi2GetFMUstate": ALIVE, "fmi2SetFMUstate": ALIVE, "fmi2FreeFMUstate": ALIVE,
+    "fmi2SerializedFMUstateSize": ALIVE, "fmi2SerializeFMUstate": ALIVE, "fmi2DeSerializeFMUstate": ALIVE,
+    "fmi2GetDirectionalDerivative": READABLE,
+    # Co-Simulation
+    "fmi2SetRealInputDerivatives": {INSTANTIATED, INITIALIZATION, STEP_COMPLETE},
+    "fmi2GetRealOutputDerivatives": {STEP_COMPLETE, TERMINATED, ERROR}, "fmi2DoStep": {STEP_COMPLETE},
+    "fmi2CancelStep": ALIVE,  # allowed while a step is pending: never here, so always refused
+    "fmi2GetStatus": {STEP_COMPLETE, TERMINATED, ERROR}, "fmi2GetRealStatus": {STEP_COMPLETE, TERMINATED, ERROR},
+    "fmi2GetIntegerStatus": {STEP_COMPLETE, TERMINATED, ERROR},
+    "fmi2GetBooleanStatus": {STEP_COMPLETE, TERMINATED, ERROR},
+    "fmi2GetStringStatus": {STEP_COMPLETE, TERMINATED, ERROR},
+    # Model Exchange
+    "fmi2EnterEventMode": {EVENT, CONTINUOUS}, "fmi2NewDiscreteStates": {EVENT},
+    "fmi2EnterContinuousTimeMode": {EVENT}, "fmi2CompletedIntegratorStep": {CONTINUOUS},
+    "fmi2SetTime": {EVENT, CONTINUOUS}, "fmi2SetContinuousStates": {CONTINUOUS},
+    "fmi2GetContinuousStates": {INITIALIZATION, EVENT, CONTINUOUS, TERMINATED, ERROR},
+    "fmi2GetDerivatives": {EVENT, CONTINUOUS, TERMINATED, ERROR},
+    "fmi2GetNominalsOfContinuousStates": {INSTANTIATED, EVENT, CONTINUOUS, TERMINATED, ERROR},
+    "fmi2GetEventIndicators": {INITIALIZATION, EVENT, CONTINUOUS, TERMINATED, ERROR},
+}
+CS_ONLY = {"fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep",
+           "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+           "fmi2GetStringStatus"}
+ME_ONLY = {"fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
+           "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates",
+           "fmi2GetDerivatives", "fmi2GetNominalsOfContinuousStates", "fmi2GetEventIndicators"}
+SETTERS = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean", "String": "fmi2SetString"}
+GETTERS = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean", "String": "fmi2GetString"}
+STATUS_FUNCTIONS = {"fmi2GetStatus": None, "fmi2GetRealStatus": 2, "fmi2GetIntegerStatus": None,
+                    "fmi2GetBooleanStatus": 3, "fmi2GetStringStatus": None}
+"""fmi2Get*Status: the one fmi2StatusKind each reports (None: none; fmi2DoStepStatus needs asynchronous steps)."""
+KNOWN_CATEGORIES = {b"logStatusWarning", b"logStatusDiscard", b"logStatusError", b"logStatusFatal", b"logAll"}
+
+
+def finite(x):
+    return isinstance(x, float) and math.isfinite(x)
+
+
+def same_time(a, b, scale):
+    """|a - b| within the rounding of a master's accumulated times (relative 1e-9)."""
+    return abs(a - b) <= 1e-9 * max(abs(b), scale)
+
+
+def valid_utf8(data):
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return b"\0" not in data
+
+
+def value_allowed(variable, value):
+    """Whether ``value`` (as passed: float, int, bytes or None) may be given to the variable."""
+    if variable.type == "Real":
+        if not finite(value):
+            return False
+        return not ((variable.check == "> 0" and not value > 0.0) or (variable.check == ">= 0" and not value >= 0.0))
+    if variable.type == "Integer":
+        return not ((variable.check == "> 0" and not value > 0) or (variable.check == ">= 0" and not value >= 0))
+    if variable.type == "String":
+        if value is None or not valid_utf8(value):
+            return False
+        return not isinstance(variable.check, tuple) or value.decode() in variable.check
+    return True  # Boolean: any fmi2Boolean, non-zero is true
+
+
+def stored(variable, value):
+    """What a getter returns after ``value`` was set."""
+    if variable.type == "Boolean":
+        return int(value != 0)
+    if variable.type == "String":
+        return value.decode()
+    return value
+
+
+def start_value(variable):
+    if variable.type == "Boolean":
+        return int(variable.start)
+    return variable.start
+
+
+@dataclass
+class Instance:
+    id: int
+    interface: str                  # "CS" or "ME"
+    values: dict                    # vr -> value, for parameters and inputs
+    state: str = INSTANTIATED
+    time: float = 0.0
+    start: float = 0.0
+    stop: float = None
+    alive: bool = True
+
+    def snapshot(self):
+        return {"state": self.state, "time": self.time, "start": self.start, "stop": self.stop,
+                "values": dict(self.values), "interface": self.interface}
+
+    def restore(self, snapshot):
+        self.state, self.time, self.start, self.stop = (snapshot["state"], snapshot["time"], snapshot["start"],
+                                                        snapshot["stop"])
+        self.values = dict(snapshot["values"])
+
+
+@dataclass
+class Handle:
+    """An FMU state as a slot of the sequence holds it."""
+    owner: int                      # the id of the instance that handed it out
+    content: dict = None            # its snapshot; None once freed (a stale copy)
+
+
+@dataclass
+class Action:
+    verb: str
+    slot: int = 0                   # the instance slot it addresses
+    args: dict = field(default_factory=dict)
+
+    def describe(self):
+        details = ", ".join(f"{k}={v!r}" for k, v in self.args.items())
+        return f"{self.verb}[{self.slot}]({details})"
+
+
+class Oracle:
+    """The model of one sequence: its instance slots, FMU-state slots and serialized-bytes slots."""
+
+    def __init__(self, fmu, interface, n_instances=2, n_states=3, n_blobs=2):
+        self.fmu, self.interface = fmu, interface
+        self.instances = [None] * n_instances   # None: no instance (NULL); Instance (alive or freed)
+        self.states = [None] * n_states         # None (NULL), Handle, or "garbage" (a pointer to no state)
+        self.blobs = [None] * n_blobs           # None (no bytes) or the snapshot the bytes hold
+        self.ids = 0
+        self.parameters_and_inputs = [v for v in fmu.variables if v.causality in ("parameter", "input")]
+
+    # ---- helpers -----------------------------------------------------------------------------
+    def live(self, slot):
+        instance = self.instances[slot]
+        return instance if instance is not None and instance.alive else None
+
+    def _enter(self, slot, function):
+        """(instance, None) if the call may go on, else (None or the instance, the expectation)."""
+        instance = self.live(slot)
+        if instance is None:
+            return None, "silent-error"
+        if (function in CS_ONLY and instance.interface != "CS") or (function in ME_ONLY and instance.interface != "ME"):
+            return instance, self._refuse(instance)
+        if instance.state not in ALLOWED[function]:
+            return instance, self._refuse(instance)
+        return instance, None
+
+    @staticmethod
+    def _refuse(instance):
+        instance.state = ERROR
+        return "refused"
+
+    def _own(self, instance, state_slot):
+        """The handle in the state slot if ``instance`` handed it out and it is not freed, else None."""
+        handle = self.states[state_slot]
+        if isinstance(handle, Handle) and handle.content is not None and handle.owner == instance.id:
+            return handle
+        return None
+
+    # ---- the verbs ----------------------------------------------------------------------------
+    def predict(self, action):
+        return getattr(self, "_" + action.verb)(action.slot, **action.args)
+
+    def _instantiate(self, slot, variant):
+        if variant != "ok":
+            self.instances[slot] = None
+            return [("fmi2Instantiate", "null", None)]
+        self.ids += 1
+        values = {v.vr: start_value(v) for v in self.parameters_and_inputs}
+        self.instances[slot] = Instance(self.ids, self.interface, values)
+        return [("fmi2Instantiate", "instance", None)]
+
+    def _free(self, slot):
+        instance = self.live(slot)
+        if instance is not None:
+            instance.alive = False
+            for handle in self.states:
+                if isinstance(handle, Handle) and handle.owner == instance.id:
+                    handle.content = None
+        return [("fmi2FreeInstance", "void", None)]
+
+    def _setup(self, slot, tolerance_defined, tolerance, start, stop_defined, stop):
+        instance, refused = self._enter(slot, "fmi2SetupExperiment")
+        if refused:
+            return [("fmi2SetupExperiment", refused, None)]
+        if (tolerance_defined and not (finite(tolerance) and tolerance > 0.0)) or not finite(start) \
+                or (stop_defined and not (finite(stop) and stop >= start)):
+            return [("fmi2SetupExperiment", self._refuse(instance), None)]
+        instance.start = instance.time = start
+        instance.stop = stop if stop_defined else None
+        return [("fmi2SetupExperiment", "ok", None)]
+
+    def _enter_initialization(self, slot):
+        instance, refused = self._enter(slot, "fmi2EnterInitializationMode")
+        if refused:
+            return [("fmi2EnterInitializationMode", refused, None)]
+        instance.state = INITIALIZATION
+        return [("fmi2EnterInitializationMode", "ok", None)]
+
+    def _exit_initialization(self, slot):
+        instance, refused = self._enter(slot, "fmi2ExitInitializationMode")
+        if refused:
+            return [("fmi2ExitInitializationMode", refused, None)]
+        if self._initialization_fails(instance):
+            instance.state = ERROR
+            return [("fmi2ExitInitializationMode", "error", None)]
+        instance.state = STEP_COMPLETE if instance.interface == "CS" else EVENT
+        instance.time = instance.start
+        return [("fmi2ExitInitializationMode", "ok", None)]
+
+    def _initialization_fails(self, instance):
+        """The one model rule at initialization: PidController's Model Exchange differentiates z_dot, not z."""
+        if self.fmu.name != "PidController" or instance.interface != "ME":
+            return False
+        return not instance.values[self.fmu.vr("rate_input")] and instance.values[self.fmu.vr("kd")] != 0.0
+
+    def _terminate(self, slot):
+        instance, refused = self._enter(slot, "fmi2Terminate")
+        if refused:
+            return [("fmi2Terminate", refused, None)]
+        instance.state = TERMINATED
+        return [("fmi2Terminate", "ok", None)]
+
+    def _reset(self, slot):
+        instance, refused = self._enter(slot, "fmi2Reset")
+        if refused:
+            return [("fmi2Reset", refused, None)]
+        instance.state, instance.time, instance.start, instance.stop = INSTANTIATED, 0.0, 0.0, None
+        instance.values = {v.vr: start_value(v) for v in self.parameters_and_inputs}
+        return [("fmi2Reset", "ok", None)]
+
+    def _set(self, slot, type_name, items, null=None):
+        """items: [(vr, value)]; null: "vr" or "value" to pass that array as NULL."""
+        function = SETTERS[type_name]
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        if not items:
+            return [(function, "ok", None)]
+        if null:
+            return [(function, self._refuse(instance), None)]
+        for vr, value in items:
+            variable = self.fmu.variables[vr] if vr < len(self.fmu.variables) else None
+            if variable is None or variable.type != type_name or not self._settable(instance, variable) \
+                    or not value_allowed(variable, value) \
+                    or (instance.state == CONTINUOUS and type_name != "Real"):
+                return [(function, self._refuse(instance), None)]
+        for vr, value in items:
+            instance.values[vr] = stored(self.fmu.variables[vr], value)
+        return [(function, "ok", None)]
+
+    @staticmethod
+    def _settable(instance, variable):
+        if variable.causality in ("output", "local"):
+            return False
+        return variable.causality == "input" or instance.state in (INSTANTIATED, INITIALIZATION)
+
+    def _get(self, slot, type_name, vrs, null=None):
+        function = GETTERS[type_name]
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        if not vrs:
+            return [(function, "ok", None)]
+        if null:
+            return [(function, self._refuse(instance), None)]
+        for vr in vrs:
+            if vr >= len(self.fmu.variables) or self.fmu.variables[vr].type != type_name:
+                return [(function, self._refuse(instance), None)]
+        return [(function, "ok", [instance.values.get(vr) for vr in vrs])]
+
+    def _step(self, slot, t, h):
+        instance, refused = self._enter(slot, "fmi2DoStep")
+        if refused:
+            return [("fmi2DoStep", refused, None)]
+        if not (finite(h) and h > 0.0) or not finite(t) or not same_time(t, instance.time, h):
+            return [("fmi2DoStep", self._refuse(instance), None)]
+        end = t + h
+        if instance.stop is not None and end > instance.stop and not same_time(end, instance.stop, h):
+            return [("fmi2DoStep", self._refuse(instance), None)]
+        instance.time = end
+        return [("fmi2DoStep", "ok", None)]
+
+    # ---- FMU states ---------------------------------------------------------------------------
+    def _save(self, slot, state, null_pointer=False):
+        instance, refused = self._enter(slot, "fmi2GetFMUstate")
+        if refused:
+            return [("fmi2GetFMUstate", refused, None)]
+        held = self.states[state]
+        if null_pointer or not (held is None or self._own(instance, state)):
+            return [("fmi2GetFMUstate", self._refuse(instance), None)]
+        if held is None:
+            self.states[state] = Handle(instance.id, instance.snapshot())
+        else:
+            held.content = instance.snapshot()  # a handed-out state is updated in place
+        return [("fmi2GetFMUstate", "ok", None)]
+
+    def _restore(self, slot, state=None):
+        """state: a state slot, or None to pass NULL."""
+        instance, refused = self._enter(slot, "fmi2SetFMUstate")
+        if refused:
+            return [("fmi2SetFMUstate", refused, None)]
+        handle = self._own(instance, state) if state is not None else None
+        if handle is None:
+            return [("fmi2SetFMUstate", self._refuse(instance), None)]
+        instance.restore(handle.content)
+        return [("fmi2SetFMUstate", "ok", None)]
+
+    def _free_state(self, slot, state, null_pointer=False):
+        instance, refused = self._enter(slot, "fmi2FreeFMUstate")
+        if refused:
+            return [("fmi2FreeFMUstate", refused, None)]
+        if null_pointer:
+            return [("fmi2FreeFMUstate", self._refuse(instance), None)]
+        if self.states[state] is None:
+            return [("fmi2FreeFMUstate", "ok", None)]
+        if self._own(instance, state) is None:
+            return [("fmi2FreeFMUstate", self._refuse(instance), None)]
+        self.states[state].content = None  # freed: copies of the pointer are stale
+        self.states[state] = None          # the FMU set *FMUstate = NULL
+        return [("fmi2FreeFMUstate", "ok", None)]
+
+    def _copy_state(self, slot, source, target):
+        """A copy of a pointer, in the host only: no FMI call."""
+        self.states[target] = self.states[source]
+        return []
+
+    def _garbage_state(self, slot, target):
+        self.states[target] = "garbage"
+        return []
+
+    def _serialize(self, slot, state, blob, variant="ok"):
+        """fmi2SerializedFMUstateSize then fmi2SerializeFMUstate (variant: ok, short, null-buffer, null-size)."""
+        out = []
+        for function in ("fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate"):
+            instance, refused = self._enter(slot, function)
+            if refused:
+                out.append((function, refused, None))
+                break
+            handle = self._own(instance, state)
+            bad = handle is None or (variant == "null-size" and function == "fmi2SerializedFMUstateSize") or \
+                (variant in ("short", "null-buffer") and function == "fmi2SerializeFMUstate")
+            if bad:
+                out.append((function, self._refuse(instance), None))
+                break
+            out.append((function, "ok", None))
+            if function == "fmi2SerializeFMUstate":
+                self.blobs[blob] = dict(handle.content)
+        return out
+
+    def _deserialize(self, slot, blob, state, variant="intact", null_pointer=False):
+        """variant: intact, flipped, truncated, random, empty, json, null (no buffer)."""
+        instance, refused = self._enter(slot, "fmi2DeSerializeFMUstate")
+        if refused:
+            return [("fmi2DeSerializeFMUstate", refused, None)]
+        content = self.blobs[blob] if variant == "intact" else None
+        if content is None or content["interface"] != instance.interface or null_pointer:
+            return [("fmi2DeSerializeFMUstate", self._refuse(instance), None)]
+        held = self.states[state]
+        if held is not None and self._own(instance, state) is None:
+            return [("fmi2DeSerializeFMUstate", self._refuse(instance), None)]
+        if held is None:
+            self.states[state] = Handle(instance.id, dict(content))
+        else:
+            held.content = dict(content)
+        return [("fmi2DeSerializeFMUstate", "ok", None)]
+
+    # ---- queries, logging, what the FMU does not provide --------------------------------------
+    def _status(self, slot, function, kind, null_value=False):
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        if null_value or not 0 <= kind <= 3:
+            return [(function, self._refuse(instance), None)]
+        if STATUS_FUNCTIONS[function] != kind:
+            return [(function, "discard", None)]
+        return [(function, "ok", [instance.time] if function == "fmi2GetRealStatus" else [0])]
+
+    def _logging(self, slot, on, categories):
+        """categories: a list of bytes (None for a NULL entry), or "null" for a NULL array of two."""
+        instance, refused = self._enter(slot, "fmi2SetDebugLogging")
+        if refused:
+            return [("fmi2SetDebugLogging", refused, None)]
+        if categories == "null" or any(c is None for c in categories):
+            return [("fmi2SetDebugLogging", self._refuse(instance), None)]
+        known = all(c in KNOWN_CATEGORIES for c in categories)
+        return [("fmi2SetDebugLogging", "ok" if known else "warning", None)]
+
+    def _not_provided(self, slot, function, n):
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        if function in ("fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives") and n == 0:
+            return [(function, "ok", None)]
+        return [(function, self._refuse(instance), None)]
+
+    # ---- Model Exchange -------------------------------------------------------------------------
+    def _mode(self, slot, function):
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        instance.state = EVENT if function == "fmi2EnterEventMode" else CONTINUOUS
+        return [(function, "ok", None)]
+
+    def _me_call(self, slot, function, n=None, values=None, null=False):
+        """fmi2SetTime (values: [t]), fmi2SetContinuousStates, fmi2Get{ContinuousStates,Derivatives,
+        NominalsOfContinuousStates,EventIndicators}, fmi2NewDiscreteStates, fmi2CompletedIntegratorStep."""
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        states = len(self.fmu.states)
+        if function == "fmi2SetTime":
+            bad = not finite(values[0])
+        elif function in ("fmi2NewDiscreteStates", "fmi2CompletedIntegratorStep"):
+            bad = null
+        elif function == "fmi2GetEventIndicators":
+            bad = n != 0
+        else:
+            bad = n != states or (null and states > 0) or \
+                (function == "fmi2SetContinuousStates" and not all(finite(v) for v in values))
+        if bad:
+            return [(function, self._refuse(instance), None)]
+        if function == "fmi2SetTime":
+            instance.time = values[0]
+        return [(function, "ok", None)]

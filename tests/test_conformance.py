@@ -1,0 +1,128 @@
+"""FMI 2.0 call conformance of every FMU of both kinds: explicit cases and a seeded fuzz (tests/conformance).
+
+The suite runs in its own single-threaded process (``python -m conformance``:
+this pytest process has Dask threads, and the suite forks), which runs each
+case, and each batch of fuzz sequences, in a child of its own.  Asserted: no
+crash, no hang, no unclean exit (after gc.collect() and interpreter exit),
+every call as the case or the oracle expects (status and message), every
+value check.  The counts are printed (pytest -s) and listed in
+docs/fmi-calls.md.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from hoverfmu.fmus.compiler import missing_reason
+
+TESTS = Path(__file__).resolve().parent
+FUZZ = {"seed": 20240611, "sequences": 338, "batch": 13}
+"""338 sequences: 26 for each of the 13 FMU x interface combinations (5 models x 2 kinds, Co-Simulation,
+and Model Exchange of the 3 native models with states), 13 per child."""
+MAX_AMBIGUOUS = 0.05
+"""At most this share of the sequences may stop early on a reused address (see fuzz.py), so that the fuzz
+still judges nearly everything it runs."""
+
+
+@pytest.fixture(scope="module")
+def results(fmu_dirs, tmp_path_factory):
+    reason = missing_reason("linux64")
+    if reason is not None:
+        pytest.skip(f"{reason}: the FMUs have no FMI front to test")
+    work = tmp_path_factory.mktemp("conformance")
+    job = {"fmus": {kind: {name: str(path) for name, path in models.items()} for kind, models in fmu_dirs.items()},
+           "work": str(work), "cases": True, "fuzz": FUZZ, "jobs": 2}
+    (work / "job.json").write_text(json.dumps(job))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(TESTS), os.environ.get("PYTHONPATH")])))
+    started = time.monotonic()
+    run = subprocess.run([sys.executable, "-m", "conformance", str(work / "job.json"), str(work / "results.json")],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return dict(json.loads((work / "results.json").read_text()), seconds=round(time.monotonic() - started, 1))
+
+
+def _counts(results):
+    tasks = results["tasks"]
+    statuses = Counter()
+    for task in tasks:
+        statuses.update(task["statuses"])
+    return {"explicit cases": results["n_cases"], "fuzz sequences": results["n_sequences"],
+            "children": len(tasks) + len(results["reruns"]), "FMI calls": sum(t["calls"] for t in tasks),
+            "value checks": sum(t["checks"] for t in tasks), "statuses": dict(statuses),
+            "exits": dict(Counter(t["exit"] for t in tasks)),
+            "ambiguous sequences": sum(len(t["ambiguous"]) for t in tasks), "seconds": results["seconds"]}
+
+
+def test_no_crash_hang_or_unclean_exit(results):
+    print(json.dumps(_counts(results), indent=1))
+    broken = [f"{t['name']}: {t['exit']} ({t['detail'][:500]}) in {t['last_case'] or 'the case'}, "
+              f"during {t['last_call']!r}" for t in results["tasks"] + results["reruns"] if t["exit"] != "clean"]
+    assert not broken, "\n".join(broken)
+
+
+def test_every_call_does_what_the_standard_says(results):
+    # a failing fuzz batch was run again sequence by sequence: those reruns name the culprit
+    problems = [f"{t['name']} / {p['case']}: {p['call'][:200]}: {p['problem'][:400]}"
+                for t in results["tasks"] + results["reruns"] for p in t["problems"]]
+    assert not problems, f"{len(problems)} calls not as expected:\n" + "\n".join(problems[:60])
+
+
+def test_the_suite_reaches_every_function_and_deep_states(results):
+    """A fuzz that stops exercising deep states would pass for nothing: every interface steps, restores, etc."""
+    ok = Counter()
+    for task in results["tasks"]:
+        ok.update(task["ok_calls"])
+    for function in ("fmi2DoStep", "fmi2SetFMUstate", "fmi2DeSerializeFMUstate", "fmi2SerializeFMUstate",
+                     "fmi2SetContinuousStates", "fmi2CompletedIntegratorStep", "fmi2GetDerivatives",
+                     "fmi2SetTime", "fmi2Terminate", "fmi2Reset", "fmi2GetRealStatus"):
+        assert ok[function] > 0, f"no call of {function} succeeded"
+    per_combination = Counter()
+    for task in results["tasks"]:
+        if task["name"].startswith("fuzz batch"):
+            per_combination[task["name"].split("(")[1].rsplit("/", 1)[0]] += task["ok_calls"].get(
+                "fmi2DoStep" if "/CS/" in task["name"] else "fmi2SetContinuousStates", 0)
+    assert len(per_combination) == 13 and all(per_combination.values()), per_combination
+    ambiguous = _counts(results)["ambiguous sequences"]
+    assert ambiguous <= MAX_AMBIGUOUS * results["n_sequences"], ambiguous
+
+
+RUNNER_SELF_TEST = """
+import atexit, ctypes, json, os, signal, sys, time
+from conformance.runner import Task, run_tasks
+
+def crash(channel):
+    channel.mark("reading address 0")
+    ctypes.string_at(0)
+
+def hang(channel):
+    channel.mark("sleeping")
+    time.sleep(60)
+
+def unclean(channel):  # dies in the interpreter's exit, where a damaged heap shows
+    atexit.register(lambda: os.kill(os.getpid(), signal.SIGABRT))
+
+def broken(channel):
+    raise ValueError("a broken case")
+
+tasks = [Task(f.__name__, f, 2.0) for f in (crash, hang, unclean, broken)] + [Task("clean", lambda c: None, 2.0)]
+print(json.dumps({o.name: [o.exit, o.last_call] for o in run_tasks(tasks, 2)}))
+"""
+
+
+def test_the_runner_sees_crashes_hangs_and_unclean_exits():
+    """The suite's zeros mean something only if the runner tells these apart (and names the call in progress)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(TESTS), os.environ.get("PYTHONPATH")])))
+    run = subprocess.run([sys.executable, "-c", RUNNER_SELF_TEST], capture_output=True, text=True, env=env,
+                         timeout=60)
+    assert run.returncode == 0, run.stderr[-2000:]
+    exits = json.loads(run.stdout)
+    assert exits["crash"] == ["crash", "reading address 0"]
+    assert exits["hang"] == ["hang", "sleeping"]
+    assert exits["unclean"][0] == "unclean" and exits["broken"][0] == "exception"
+    assert exits["clean"][0] == "clean"
