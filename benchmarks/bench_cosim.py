@@ -1,45 +1,46 @@
-"""Speed of the co-simulation against monolithic solves, measured in one run.
+"""Speed of the co-simulation, both FMU kinds, against compiled and scipy monolithic solves, in one run.
 
-Prints, for the 10 s hawkmoth ES loop (J = z^2, w0 = 0.2):
+What is measured (issue 9; docs/benchmarks.md has the last run and what it means):
 
-* whole-process wall time (interpreter start, imports, FMU load, stepping,
-  teardown) of the co-simulation at the default step, of the full CLI run
-  (plus summary, which imports python-control, and the files), of the
-  reference solver (DOP853, rtol 1e-10) and of scipy RK45 solves (rtol 1e-9,
-  max_step 1e-3) with the shared pure-Python right-hand side and with a
-  numpy-written one, each the median of --repeat runs, and their ratios;
-* the master's overhead per communication step and per FMU (time in FMI calls
-  minus the time the same Python model code takes when called directly);
-* the error of the co-simulation against the reference.
+* the stepping loop of our master (``hoverfmu.cosim.master``: exchange, record,
+  bounds check, fmi2DoStep; without loading the FMUs) for hawkmoth ES J=z^2,
+  w0 = 0.2, 10 s at the default step 2e-3 s, and for PID at 2.5e-4 s, with the
+  native and the pythonfmu FMUs; against the C loops of benchmarks/native_loops.c,
+  compiled now with the FMUs' flags: a monolithic RK4 of the same closed loop at
+  1e-4 s (the target: our native loop within 2x of it), the FMUs' model
+  equations alone (physics.c, no FMI), our master's exchange in C on the same
+  FMU instances (model + FMI calls, no Python), and a Python loop making only
+  its six ctypes calls per step.  Their differences split a communication step
+  into model, FMI calls, calling C from Python and the master's own work;
+* whole processes (interpreter start and imports included): ``hoverfmu run`` of
+  both kinds, and scipy's RK45 of the closed loop (rtol 1e-9, max_step 1e-3,
+  the right-hand side of fmus/common/physics.py); the target: ``hoverfmu run
+  --native`` at most 0.3x RK45;
+* the error of each against the reference solver (DOP853, rtol 1e-10).
 
-Timings are compared as ratios from the same run: the machine is shared.
+The machine is shared, so every figure is the median of --repeat rounds, and
+a round measures every row once, one after the other: ratios are medians of
+the per-round ratios.  Child processes write bytecode to a private cache
+(PYTHONPYCACHEPREFIX) after a warm-up run, as an installed package has it.
 Usage: python benchmarks/bench_cosim.py [--repeat N]
 """
 
 import argparse
+import ctypes
+import os
+import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 
-COSIM = """
-from hoverfmu.cosim.master.execution import simulate
-from hoverfmu.cosim.hover.fmu_store import fmu_paths
-from hoverfmu.cosim.hover.scenario import Scenario, build_system
-scenario = Scenario(t_end=10.0)
-result = simulate(build_system(scenario), fmu_paths({fmu_dir!r}), scenario.step, scenario.t_end)
-assert result.status == "ok"
-"""
-CLI = [sys.executable, "-m", "hoverfmu.cosim.cli", "run", "--t-end", "10", "--fmu-dir"]
-REFERENCE = """
-from hoverfmu.cosim import Scenario, reference
-result, summary = reference(Scenario(t_end=10.0))
-assert summary["status"] == "ok"
-"""
+HERE = Path(__file__).resolve().parent
 RK45 = """
 from math import pi
 from scipy.integrate import solve_ivp
@@ -48,139 +49,393 @@ from hoverfmu.fmus.common.species import species_parameters
 p = species_parameters("hawkmoth")
 c, a, K, omega = (p["kd1"], p["kL"], p["kd2"], p["kd3"]), p["a_z2"], p["K_z2"], 2 * pi * p["f"]
 def rhs(t, y):
-    tau = physics.es_torque(t, y[4], a, omega)
+    tau = physics.es_actuation(t, y[4], a, omega)
     w_dot, phi_ddot = physics.plant_accelerations(y[2], y[3], tau, *c)
-    return (y[2], y[3], w_dot, phi_ddot, physics.es_tau_hat_rate(t, y[0] * y[0], K, a, omega))
-sol = solve_ivp(rhs, (0, 10), [0, 0, 0.2, 0, 0], method="RK45", rtol=1e-9, max_step=1e-3)
-assert sol.success
+    return (y[2], y[3], w_dot, phi_ddot, physics.es_rates(t, y[0] * y[0], y[4], 0.0, 0.0, K, a, omega)[0])
+solution = solve_ivp(rhs, (0, 10), [0, 0, 0.2, 0, 0], method="RK45", rtol=1e-9, max_step=1e-3)
+assert solution.success
 """
-RK45_NUMPY = """
-import numpy as np
-from scipy.integrate import solve_ivp
-kd1, kL, kd2, kd3, g = 0.0353739, 0.000621676, 0.33915, 16.5766, 9.81
-a, K, omega = 180.0, 1e4, 2 * np.pi * 26.3
-def rhs(t, x):
-    z, phi, w, pd, th = x
-    tau = th + a * omega * np.cos(omega * t)
-    return np.array([w, pd, g - kd1 * np.abs(pd) * w - kL * pd**2,
-                     -kd3 * w * pd - kd2 * np.abs(pd) * pd + tau, K * z**2 * a * omega * np.cos(omega * t)])
-sol = solve_ivp(rhs, (0, 10), [0, 0, 0.2, 0, 0], method="RK45", rtol=1e-9, max_step=1e-3)
-assert sol.success
-"""
+IMPORTS = "import hoverfmu.cosim.cli, hoverfmu.cosim.hover.api, hoverfmu.cosim.hover.results"
+PLANT_OUTPUTS = ("z", "w", "phi", "phi_dot", "w_dot", "lift_to_weight")
+HARMONIC = ("tau_bias", "tau_sin", "tau_cos")
+CASES = {  # case: (Scenario options, controller outputs read, controller inputs from plant outputs, RK4 record every)
+    "es": (dict(), HARMONIC + ("tau", "tau_hat", "J"), {"z": "z"}, 20),
+    "pid": (dict(controller="pid"), HARMONIC + ("tau", "U", "e"), {"z": "z", "z_dot": "w"}, 5),
+}
+RK4_STEP = 1e-4
 
 
-def whole_process(command, repeat):
-    """Median wall time of a child process (a code string or an argument list)."""
-    if isinstance(command, str):
-        command = [sys.executable, "-c", command]
-    times = []
-    for _ in range(repeat):
-        started = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
+# --- the machine ------------------------------------------------------------------
+
+def machine():
+    model = "unknown CPU"
+    try:
+        model = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return f"{model}, {os.cpu_count()} logical cores ({usable} usable), {platform.system()} {platform.release()}"
 
 
-def per_call(function, n=20000):
+def load_average():
+    return "/".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+
+
+# --- the C loops -----------------------------------------------------------------
+
+def compile_loops(folder):
+    """benchmarks/native_loops.c + fmus/c/physics.c as a ctypes library, or (None, reason)."""
+    from hoverfmu.fmus.compiler import C_DIR, CompileError, compile_library, missing_reason
+
+    reason = missing_reason("linux64") if sys.platform.startswith("linux") else "the C loops build on Linux only"
+    if reason:
+        return None, reason
+    try:
+        target = compile_library("linux64", [HERE / "native_loops.c", C_DIR / "physics.c"], [C_DIR],
+                                 Path(folder) / "native_loops.so")
+    except CompileError as error:
+        return None, str(error)
+    library = ctypes.CDLL(str(target))
+    double_p, long = ctypes.POINTER(ctypes.c_double), ctypes.c_long
+    for name in ("rk4_es", "rk4_pid"):
+        getattr(library, name).argtypes = [double_p, ctypes.c_double, long, long, double_p]
+    for name in ("model_es", "model_pid"):
+        getattr(library, name).argtypes = [double_p, ctypes.c_double, long, double_p]
+    library.host_loop.restype = long
+    library.host_loop.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double, long] + [ctypes.c_void_p, ctypes.c_size_t] \
+        + [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t] + [ctypes.c_void_p, ctypes.c_size_t] * 2 + [double_p]
+    return library, None
+
+
+def loop_parameters(setup):
+    """The p array of native_loops.c: plant, then the controller's parameters."""
+    plant, controller = setup.plant, setup.controller
+    values = [plant[k] for k in ("kd1", "kL", "kd2", "kd3", "g", "f", "w0")]
+    if setup.scenario.controller == "es":
+        values += [controller["a"], controller["K"]]
+    else:
+        values += [controller[k] for k in ("kp", "ki", "kd", "z_desired", "I_F", "U0")]
+    return (ctypes.c_double * len(values))(*values)
+
+
+def timed(call):
     started = time.perf_counter()
-    for _ in range(n):
-        function()
-    return (time.perf_counter() - started) / n
+    call()
+    return time.perf_counter() - started
 
 
-def fmu_overheads(fmu_dir, step):
-    """Per-FMU cost of one step's FMI calls, and of the same model code called directly."""
-    from hoverfmu.cosim.hover.scenario import Scenario, build_system
+def run_rk4(library, case, setup):
+    """(seconds, z at every recorded point) of the monolithic RK4 at 1e-4 s."""
+    n = round(setup.scenario.t_end / RK4_STEP)
+    every = CASES[case][3]
+    out = (ctypes.c_double * (2 * (n // every + 1)))()
+    seconds = timed(lambda: getattr(library, f"rk4_{case}")(loop_parameters(setup), RK4_STEP, n, every, out))
+    return seconds, np.frombuffer(out).reshape(-1, 2)[:, 0].copy()
+
+
+def run_model(library, case, setup, n_steps):
+    """(seconds, z per communication point) of the FMUs' model equations alone."""
+    out = (ctypes.c_double * (5 * (n_steps + 1)))()
+    seconds = timed(lambda: getattr(library, f"model_{case}")(loop_parameters(setup), setup.scenario.step,
+                                                             n_steps, out))
+    return seconds, np.frombuffer(out).reshape(-1, 5)[:, 0].copy()
+
+
+def run_host(library, case, setup, paths, n_steps):
+    """(seconds, z per point) of our master's exchange in C on FMU instances loaded by our slave."""
     from hoverfmu.cosim.master.slave import FmuSlave
-    from hoverfmu.fmus.build import model_class
 
-    system = build_system(Scenario())
-    rows = []
-    for component, outputs, inputs in (("plant", ["z", "w", "phi", "phi_dot", "w_dot", "lift_to_weight"],
-                                        ["tau_bias", "tau_sin", "tau_cos"]),
-                                       ("controller", ["tau_bias", "tau_sin", "tau_cos", "tau", "tau_hat", "J"],
-                                        ["z"])):
-        spec = system.component(component)
-        slave = FmuSlave(Path(fmu_dir) / f"{spec.model}.fmu", component)
-        slave.instantiate(spec.parameters, 0.0, 1e6)
-        get, put, do_step = slave.real_getter(outputs), slave.real_setter(inputs), slave.stepper()
-        values = get()[: len(inputs)] if component == "plant" else [0.05]
-        clock = {"t": 0.0}
+    _, controller_outputs, controller_inputs, _ = CASES[case]
+    slaves = {}
+    try:
+        for component in setup.system.components:
+            slaves[component.name] = FmuSlave(paths[component.model], component.name)
+            slaves[component.name].instantiate(component.parameters, 0.0, setup.scenario.t_end)
+        plant, controller = slaves["plant"], slaves["controller"]
+        functions = (ctypes.c_void_p * 6)(*(ctypes.cast(getattr(s.fmu.dll, f), ctypes.c_void_p).value
+                                            for s in (plant, controller)
+                                            for f in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")))
 
-        def fmi_step():
-            put(values)
-            do_step(clock["t"], step)
-            clock["t"] += step
-            get()
-        fmi = per_call(fmi_step, 5000)
-        slave.close()
+        def refs(slave, names):
+            return (ctypes.c_uint * len(names))(*(slave.variable(n).valueReference for n in names))
+        width = 1 + len(PLANT_OUTPUTS) + len(controller_outputs)
+        rows = (ctypes.c_double * (width * (n_steps + 1)))()
+        sources = (ctypes.c_size_t * len(controller_inputs))(*(PLANT_OUTPUTS.index(s)
+                                                               for s in controller_inputs.values()))
+        arguments = (functions, plant.fmu.component, controller.fmu.component, setup.scenario.step, n_steps,
+                     refs(plant, PLANT_OUTPUTS), len(PLANT_OUTPUTS), refs(controller, list(controller_inputs)),
+                     sources, len(controller_inputs), refs(controller, controller_outputs), len(controller_outputs),
+                     refs(plant, HARMONIC), len(HARMONIC), rows)
+        failed = []
+        seconds = timed(lambda: failed.append(library.host_loop(*arguments)))
+        if failed[0] != -1:
+            raise RuntimeError(f"the C host loop failed at step {failed[0]}")
+    finally:
+        for slave in slaves.values():
+            slave.close()
+    return seconds, np.frombuffer(rows).reshape(-1, width)[:, 1].copy()
 
-        model = model_class(spec.model)(instance_name=component)
-        for name, value in spec.parameters.items():
-            setattr(model, name, value)
-        model.exit_initialization_mode()
-        clock["t"] = 0.0
 
-        def direct_step():
-            for name, value in zip(inputs, values):
-                setattr(model, name, value)
-            model.update_outputs()
-            model.do_step(clock["t"], step)
-            clock["t"] += step
-            model.get_real([0])
-        direct = per_call(direct_step, 5000)
-        rows.append((spec.model, fmi, direct))
-    return rows
+def run_bare_calls(case, setup, paths, n_steps):
+    """(seconds, z per point) of a Python loop making only our master's six FMI calls per step, as
+    it makes them (ctypes, arguments made once, GIL held), without status checks or bookkeeping:
+    the cost of calling C from Python at all."""
+    from hoverfmu.cosim.master.slave import FmuSlave
+
+    _, controller_outputs, controller_inputs, _ = CASES[case]
+    slaves = {}
+    try:
+        for component in setup.system.components:
+            slaves[component.name] = FmuSlave(paths[component.model], component.name)
+            slaves[component.name].instantiate(component.parameters, 0.0, setup.scenario.t_end)
+        plant, controller = slaves["plant"], slaves["controller"]
+
+        def function(slave, name):
+            call = ctypes.PyDLL(slave.fmu.dll._name, handle=slave.fmu.dll._handle)[name]
+            call.restype, call.argtypes = ctypes.c_int, None
+            return call
+
+        def refs(slave, names):
+            array = (ctypes.c_uint * len(names))(*(slave.variable(n).valueReference for n in names))
+            return ctypes.byref(array), ctypes.c_size_t(len(names))
+        row = (ctypes.c_double * (len(PLANT_OUTPUTS) + len(controller_outputs)))()
+        p, c = ctypes.c_void_p(plant.fmu.component), ctypes.c_void_p(controller.fmu.component)
+        get_p, set_p, step_p = (function(plant, f) for f in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        get_c, set_c, step_c = (function(controller, f) for f in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        (p_out, n_p_out), (c_in, n_c_in) = refs(plant, PLANT_OUTPUTS), refs(controller, list(controller_inputs))
+        (c_out, n_c_out), (p_in, n_p_in) = refs(controller, controller_outputs), refs(plant, HARMONIC)
+        plant_values, controller_values = ctypes.byref(row), ctypes.byref(row, 8 * len(PLANT_OUTPUTS))
+        t, h, data = ctypes.c_double(0.0), ctypes.c_double(setup.scenario.step), bytearray()
+        started = time.perf_counter()
+        for k in range(n_steps + 1):
+            get_p(p, p_out, n_p_out, plant_values)
+            set_c(c, c_in, n_c_in, plant_values)  # the controller's inputs are the plant's first outputs
+            get_c(c, c_out, n_c_out, controller_values)
+            set_p(p, p_in, n_p_in, controller_values)
+            data += row
+            if k == n_steps:
+                break
+            t.value = k * setup.scenario.step
+            step_p(p, t, h, 1)
+            step_c(c, t, h, 1)
+        seconds = time.perf_counter() - started
+        zs = np.frombuffer(data).reshape(n_steps + 1, -1)[:, 0].copy()
+    finally:
+        for slave in slaves.values():
+            slave.close()
+    return seconds, zs
+
+
+# --- our master ------------------------------------------------------------------
+
+@contextmanager
+def loop_timer():
+    """Times execution._loop, the stepping loop of simulate (FMU loading and freeing excluded)."""
+    from hoverfmu.cosim.master import execution
+
+    original, times = execution._loop, []
+
+    def timed_loop(*args):
+        started = time.perf_counter()
+        try:
+            return original(*args)
+        finally:
+            times.append(time.perf_counter() - started)
+    execution._loop = timed_loop
+    try:
+        yield times
+    finally:
+        execution._loop = original
+
+
+def run_master(setup, paths):
+    """(loop seconds, simulate seconds, RunResult) of our master."""
+    from hoverfmu.cosim.master.execution import simulate
+
+    with loop_timer() as loop:
+        result = simulate(setup.system, paths, setup.scenario.step, setup.scenario.t_end)
+    assert result.status == "ok", result.message
+    return loop[0], result.wall_time_s, result
+
+
+# --- whole processes -----------------------------------------------------------------
+
+def child_environment(pycache):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(pycache)
+    return env
+
+
+def whole_process(command, env):
+    started = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
+    return time.perf_counter() - started
+
+
+def hoverfmu_command():
+    script = Path(sys.executable).parent / "hoverfmu"
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "hoverfmu.cosim.cli"]
+
+
+def process_commands(fmu_dirs, out):
+    run = hoverfmu_command() + ["run", "--t-end", "10"]
+    python = [sys.executable, "-c"]
+    return {
+        "hoverfmu run --native (ES)": run + ["--native", "--fmu-dir", str(fmu_dirs["native"]), "--out", f"{out}/n"],
+        "hoverfmu run --native, build cache (ES)": run + ["--native", "--out", f"{out}/c"],
+        "hoverfmu run, pythonfmu (ES)": run + ["--fmu-dir", str(fmu_dirs["pythonfmu"]), "--out", f"{out}/p"],
+        "hoverfmu run --native (PID)": run + ["--native", "--controller", "pid", "--fmu-dir",
+                                              str(fmu_dirs["native"]), "--out", f"{out}/q"],
+        "scipy RK45, rtol 1e-9, max_step 1e-3 (ES)": python + [RK45],
+        "  python start + imports of hoverfmu run": python + [IMPORTS],
+        "  python start + import of python-control": python + ["import control"],
+        "  python start alone": python + ["pass"],
+    }
+
+
+# --- one run -------------------------------------------------------------------------
+
+def measure_loops(library, fmu_dirs, repeat):
+    """{case: {row: [seconds per round]}} and {case: {row: z}} for the error table."""
+    from hoverfmu.cosim.hover.scenario import Scenario
+    from hoverfmu.cosim.master.execution import step_count
+
+    times, traces = {}, {}
+    for case, (options, *_rest) in CASES.items():
+        setup = Scenario(t_end=10.0, **options).setup
+        n_steps = step_count(setup.scenario.t_end, setup.scenario.step)
+        paths = {kind: {m: Path(folder) / f"{m}.fmu" for m in setup.models} for kind, folder in fmu_dirs.items()}
+        rows, z = {}, {}
+        for _ in range(repeat):
+            for kind in fmu_dirs:
+                loop_s, simulate_s, result = run_master(setup, paths[kind])
+                rows.setdefault(f"master loop, {kind}", []).append(loop_s)
+                rows.setdefault(f"simulate() incl. load, {kind}", []).append(simulate_s)
+                z[f"master, {kind}"] = result.column("z")
+            if library is not None:
+                for name, (seconds, values) in (
+                        ("C RK4 at 1e-4 s", run_rk4(library, case, setup)),
+                        ("C model equations", run_model(library, case, setup, n_steps)),
+                        ("C host loop, native", run_host(library, case, setup, paths["native"], n_steps)),
+                        ("Python, the 6 ctypes calls alone", run_bare_calls(case, setup, paths["native"], n_steps)),
+                        ("C host loop, pythonfmu", run_host(library, case, setup, paths["pythonfmu"], n_steps))):
+                    rows.setdefault(name, []).append(seconds)
+                    z[name] = values
+        times[case], traces[case] = rows, (setup, n_steps, z)
+    return times, traces
+
+
+def measure_processes(commands, repeat, env):
+    for command in commands.values():  # warm-up: bytecode, build cache, disk cache
+        whole_process(command, env)
+    times = {name: [] for name in commands}
+    for _ in range(repeat):
+        for name, command in commands.items():
+            times[name].append(whole_process(command, env))
+    return times
+
+
+def errors_against_reference(traces):
+    """{case: {row: max|dz|/max|z_ref|}} at the points both have."""
+    from hoverfmu.cosim import reference
+
+    errors = {}
+    for case, (setup, n_steps, z) in traces.items():
+        ref, _ = reference(setup.scenario)
+        z_ref = ref.column("z")
+        scale = np.max(np.abs(z_ref))
+        per_row = {}
+        for name, values in z.items():
+            # the RK4 keeps every CASES[case][3]-th of its 1e-4 s steps: every stride-th communication point
+            stride = round(CASES[case][3] * RK4_STEP / setup.scenario.step) if name == "C RK4 at 1e-4 s" else 1
+            per_row[name] = np.max(np.abs(values - z_ref[::stride])) / scale
+        errors[case] = per_row
+    return errors
+
+
+# --- the report ---------------------------------------------------------------------------
+
+def ratio(times, a, b):
+    """Median over rounds of times[a] / times[b]."""
+    return statistics.median(x / y for x, y in zip(times[a], times[b]))
+
+
+def print_loops(times, traces, errors, repeat):
+    for case, rows in times.items():
+        setup, n_steps, z = traces[case]
+        scenario = setup.scenario
+        print(f"\n{case.upper()}: hawkmoth {scenario.controller}{' J=z^2' if case == 'es' else ''}, "
+              f"w0 = {scenario.w0}, {scenario.t_end:g} s, communication step {scenario.step:g} s ({n_steps} steps); "
+              f"median of {repeat} rounds")
+        has_rk4 = "C RK4 at 1e-4 s" in rows
+        print(f"{'loop':<34}{'wall [ms]':>10}{'per step [us]':>15}{'/ C RK4':>9}{'error vs ref':>14}")
+        for name, seconds in rows.items():
+            median = statistics.median(seconds)
+            versus = f"{ratio(rows, name, 'C RK4 at 1e-4 s'):.2f}" if has_rk4 else "-"
+            error = errors[case].get(name.replace("master loop", "master").replace("simulate() incl. load", "master"))
+            print(f"{name:<34}{median * 1e3:>10.2f}{median / n_steps * 1e6:>15.3f}{versus:>9}"
+                  f"{'' if error is None else f'{error:.2e}':>14}")
+        if not has_rk4:
+            continue
+        per_step = {name: statistics.median(seconds) / n_steps * 1e6 for name, seconds in rows.items()}
+        model, host = per_step["C model equations"], per_step["C host loop, native"]
+        bare, master = per_step["Python, the 6 ctypes calls alone"], per_step["master loop, native"]
+        print(f"per step, native: model {model:.3f} us, FMI calls {host - model:.3f} us, "
+              f"master {master - host:.3f} us: calling C from Python {bare - host:.3f} us, "
+              f"the master's own work {master - bare:.3f} us")
+        print(f"per step, pythonfmu: model + FMI calls {per_step['C host loop, pythonfmu']:.3f} us, "
+              f"master {per_step['master loop, pythonfmu'] - per_step['C host loop, pythonfmu']:.3f} us")
+        others = ("C host loop, native", "C model equations", "Python, the 6 ctypes calls alone")
+        same = all(np.array_equal(z["master, native"], z[k]) for k in others)
+        print(f"{', '.join(others)}: our native master's z bit for bit: {same}")
+
+
+def print_processes(times, repeat):
+    reference = "scipy RK45, rtol 1e-9, max_step 1e-3 (ES)"
+    print(f"\nwhole processes (python start, imports, work, exit), median of {repeat} rounds")
+    print(f"{'process':<46}{'wall [s]':>10}{'/ RK45':>9}")
+    for name, seconds in times.items():
+        print(f"{name:<46}{statistics.median(seconds):>10.3f}{ratio(times, name, reference):>9.3f}")
+
+
+def print_targets(loop_times, process_times):
+    print("\ntargets (issue 9)")
+    if "C RK4 at 1e-4 s" in loop_times["es"]:
+        value = ratio(loop_times["es"], "master loop, native", "C RK4 at 1e-4 s")
+        print(f"  native co-simulation loop / compiled RK4 <= 2:  {value:.2f}  {'met' if value <= 2 else 'NOT met'}")
+        value = ratio(loop_times["es"], "C host loop, native", "C RK4 at 1e-4 s")
+        print(f"  (the same native FMUs in a C host loop:         {value:.2f})")
+    value = ratio(process_times, "hoverfmu run --native (ES)", "scipy RK45, rtol 1e-9, max_step 1e-3 (ES)")
+    print(f"  hoverfmu run --native / scipy RK45 <= 0.3:       {value:.3f}  {'met' if value <= 0.3 else 'NOT met'}")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
 
-    from hoverfmu.cosim import Scenario, reference, run
-    from hoverfmu.cosim.hover.scenario import DEFAULT_STEP
     from hoverfmu.fmus.build import build_all_isolated
 
-    with tempfile.TemporaryDirectory() as fmu_dir:
-        build_all_isolated(fmu_dir)
-        t_cosim = whole_process(COSIM.format(fmu_dir=fmu_dir), args.repeat)
-        with tempfile.TemporaryDirectory() as out:
-            t_cli = whole_process(CLI + [fmu_dir, "--out", out], args.repeat)
-        t_ref = whole_process(REFERENCE, args.repeat)
-        t_rk45 = whole_process(RK45, args.repeat)
-        t_rk45_numpy = whole_process(RK45_NUMPY, args.repeat)
-        result, summary = run(Scenario(t_end=10.0), fmu_dir)
-        ref, _ = reference(Scenario(t_end=10.0))
-        tau_result, _ = run(Scenario(t_end=10.0, wiring="tau", step=1e-4, record_every=int(DEFAULT_STEP / 1e-4)),
-                            fmu_dir)
-        overheads = fmu_overheads(fmu_dir, DEFAULT_STEP)
-
-    z_ref = ref.column("z")
-    error = np.max(np.abs(result.column("z") - z_ref)) / np.max(np.abs(z_ref))
-    tau_error = np.max(np.abs(tau_result.column("z") - z_ref)) / np.max(np.abs(z_ref))
-    steps = summary["steps"]
-    print(f"hawkmoth ES J=z^2, w0 = 0.2, 10 s; co-simulation step {DEFAULT_STEP:g} s ({steps} steps), "
-          f"median of {args.repeat} whole-process runs")
-    print(f"{'run':<44}{'wall [s]':>10}{'ratio to RK45':>15}")
-    for name, seconds in (("co-simulation (fmpy master, 2 FMUs)", t_cosim),
-                          ("hoverfmu run (+ summary, CSV, JSON, PNG)", t_cli),
-                          ("reference solver (DOP853, rtol 1e-10)", t_ref),
-                          ("RK45 rtol 1e-9, max_step 1e-3 (physics.py)", t_rk45),
-                          ("RK45 same, numpy-written right-hand side", t_rk45_numpy)):
-        print(f"{name:<44}{seconds:>10.2f}{seconds / t_rk45:>15.2f}")
-    print(f"co-simulation stepping loop alone: {summary['wall_time_s']:.2f} s "
-          f"({summary['wall_time_s'] / steps * 1e6:.0f} us per communication step)")
-    print(f"\n{'FMU':<16}{'FMI step [us]':>15}{'model code [us]':>17}{'overhead [us]':>15}")
-    total = 0.0
-    for model, fmi, direct in overheads:
-        total += fmi - direct
-        print(f"{model:<16}{fmi * 1e6:>15.1f}{direct * 1e6:>17.1f}{(fmi - direct) * 1e6:>15.1f}")
-    print(f"master + FMI overhead per communication step: {total * 1e6:.1f} us (set + doStep + get, both FMUs)")
-    print(f"\nerror vs reference, max|dz|/max|z|: harmonic wiring at {DEFAULT_STEP:g} s {error:.2e}; "
-          f"tau wiring at 1e-4 s {tau_error:.2e}")
-    print(f"target: co-simulation / RK45 <= 0.30 -> {t_cosim / t_rk45:.2f} "
-          f"({t_cosim / t_rk45_numpy:.2f} against the numpy-written RK45)")
+    started = datetime.now().astimezone()
+    print(f"hoverfmu benchmark, {started:%Y-%m-%d %H:%M %Z}; {machine()}; Python {platform.python_version()}")
+    print(f"load average (1/5/15 min) at start: {load_average()}")
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch = Path(scratch)
+        fmu_dirs = {kind: scratch / kind for kind in ("native", "pythonfmu")}
+        for kind, folder in fmu_dirs.items():
+            build_all_isolated(folder, kind=kind)
+        library, why = compile_loops(scratch)
+        if library is None:
+            print(f"note: the C loops are skipped: {why}")
+        loop_times, traces = measure_loops(library, fmu_dirs, args.repeat)
+        env = child_environment(scratch / "pycache")
+        env["HOVERFMU_CACHE"] = str(scratch / "cache")
+        process_times = measure_processes(process_commands(fmu_dirs, scratch / "out"), args.repeat, env)
+    errors = errors_against_reference(traces)
+    print_loops(loop_times, traces, errors, args.repeat)
+    print_processes(process_times, args.repeat)
+    print_targets(loop_times, process_times)
+    print(f"\nload average at the end: {load_average()}; {(datetime.now().astimezone() - started).seconds} s in all")
 
 
 if __name__ == "__main__":

@@ -179,9 +179,12 @@ def _title(scenario, solver):
 
 
 def _progress(total):
+    """A progress bar's update function on a terminal, else None (tqdm and its locks: about 15 ms to import)."""
+    if not sys.stderr.isatty():
+        return None
     from tqdm import tqdm
 
-    bar = tqdm(total=total, unit="step", disable=not sys.stderr.isatty(), leave=False)
+    bar = tqdm(total=total, unit="step", leave=False)
 
     def update(done):
         bar.update(done - bar.n)

@@ -4,18 +4,40 @@ from math import isfinite
 
 import numpy as np
 
+SETTLING_THRESHOLD = 0.02
+"""The settling band, a fraction of the final value: the 2 % of MATLAB's stepinfo."""
+
 
 def step_metrics(t, z):
     """Overshoot (%) and 2 % settling time (s) of z(t), as MATLAB's ``stepinfo``.
 
-    Uses python-control's ``step_info`` on the response data with the final
-    sample as the steady-state value and SettlingTimeThreshold = 0.02, the
-    definitions the paper's tables used (reference-notes section 2).
-    """
-    import control
+    The definitions of python-control 0.10's ``step_info(z, t, SettlingTimeThreshold=0.02)``
+    on response data, computed here with the same numpy operations (python-control
+    takes about 1 s to import; tests/test_metrics.py checks the two agree):
 
-    info = control.step_info(z, t, SettlingTimeThreshold=0.02)
-    return info["Overshoot"], info["SettlingTime"]
+    * the steady-state value is the final sample; when it is NaN or infinite both
+      metrics are NaN;
+    * settling time: the time of the first sample after the last one with
+      |z/z_final - 1| >= 0.02 (a NaN sample never counts as outside the band);
+    * overshoot: 100 (|max(sign(z_final) z)| - |z_final|) / |z_final| when positive,
+      else 0 (also 0 when z holds a NaN, whose maximum is NaN).
+
+    The definitions the paper's tables used (reference-notes section 2).
+    """
+    y = np.array(z, dtype=float)
+    t = np.squeeze(t)
+    if y.ndim != 1 or len(t) != len(y):
+        raise ValueError("step_metrics needs one response and a time vector of the same length")
+    final = y[-1]
+    if np.isnan(final) or np.isinf(final):
+        return float("nan"), float("nan")
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero final value: python-control divides too
+        outside = np.nonzero(np.abs(y / final - 1) >= SETTLING_THRESHOLD)[0]
+        settled = 0 if outside.size == 0 else outside[-1] + 1
+        settling = float(t[settled]) if settled < len(t) else float("nan")
+        excess = np.abs((np.sign(final) * y).max()) - np.abs(final)
+        overshoot = float(np.abs(100.0 * excess / final)) if excess > 0 else 0.0
+    return overshoot, settling
 
 
 def flap_amplitude(t, phi, frequency, cycles=20):

@@ -70,7 +70,7 @@ def simulate(system, fmu_paths, step, t_end, record_every=1, progress=None):
             slaves[component.name] = FmuSlave(path, component.name)
             slaves[component.name].instantiate(component.parameters, 0.0, t_end)
         algorithm = FixedStepAlgorithm(system, slaves, step, n_steps)
-        observer = TimeSeriesObserver(algorithm.columns, record_every)
+        observer = TimeSeriesObserver(algorithm.columns, algorithm.row, algorithm.column_indices, step, record_every)
         status, message, k, failed_at = _loop(algorithm, observer, step, n_steps, progress)
     finally:
         for slave in slaves.values():
@@ -80,21 +80,22 @@ def simulate(system, fmu_paths, step, t_end, record_every=1, progress=None):
 
 
 def _loop(algorithm, observer, step, n_steps, progress):
-    exchange, observe, advance = algorithm.exchange, observer.observe, algorithm.step
+    exchange, observe, out_of_bounds, advance = (algorithm.exchange, observer.observe, algorithm.out_of_bounds,
+                                                 algorithm.step)
     k, stepping = 0, False
     try:
         while True:
             t = k * step
-            row = exchange()
-            observe(k, t, row)
-            bounded = algorithm.out_of_bounds(row)
+            exchange()
+            observe(k)
+            bounded = out_of_bounds()
             if bounded:
-                value = row[algorithm.columns.index(bounded)]
+                value = algorithm.value(bounded)
                 return "diverged", f"{bounded} = {value:.6g} left its bound at t = {t:.6g} s", k, t
             if k == n_steps:
                 break
             stepping = True
-            advance(t, step)
+            advance(t)
             stepping = False
             k += 1
             if progress is not None and k % 1000 == 0:

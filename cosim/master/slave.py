@@ -3,13 +3,18 @@
 fmpy's ``getReal``/``setReal`` build ctypes arrays on every call; a master
 that exchanges the same variables every step prepares them once here
 (:meth:`FmuSlave.real_getter`, :meth:`FmuSlave.real_setter`) and calls the
-FMU's C functions directly, checking each status itself.
+FMU's C functions directly, checking each status itself.  The master's own
+loop goes one further (:meth:`FmuSlave.prepared_real_call`,
+:meth:`FmuSlave.prepared_step`): every argument of a call is a ctypes object
+made once, so a call converts nothing.
 """
 
+import ctypes
+import os
 import shutil
 import tempfile
 
-from fmpy import extract, read_model_description
+from fmpy import extract, platform, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
 from fmpy.fmi2 import calloc, free
@@ -48,6 +53,13 @@ def _logger_callbacks(messages, errors):
     return callbacks
 
 
+def _needed_at_run_time(name):
+    """The members of an FMU an instance can use: its description, this platform's binaries and
+    its resources (FMI 2.0 gives an FMU no other path); sources, documentation and other
+    platforms' binaries stay in the archive."""
+    return name == "modelDescription.xml" or name.startswith((f"binaries/{platform}/", "resources/"))
+
+
 class FmuSlave:
     """A co-simulation FMU instance: load, parameterise, step, free.
 
@@ -66,12 +78,14 @@ class FmuSlave:
         self.errors = []  # messages logged with status Error or Fatal
         self.description = read_model_description(self.path)
         self.variables = {v.name: v for v in self.description.modelVariables}
-        self._unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(prefix=f"hoverfmu_{instance_name}_"))
+        self._unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(prefix=f"hoverfmu_{instance_name}_"),
+                                  include=_needed_at_run_time)
         self._callbacks = _logger_callbacks(self.messages, self.errors)
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip_dir,
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=instance_name)
         self._raw = self.fmu._functions
+        self._library = None
         self._component = None
         self._initialized = False
         self._fatal = False
@@ -167,6 +181,61 @@ class FmuSlave:
 
         def do_step(t, h):
             status = raw(self._component, t, h, 1)
+            if status > 1 or errors:
+                check("fmi2DoStep", status)
+        return do_step
+
+    # --- the master's loop: calls whose arguments are made once ------------------------
+    def _prepared_library(self):
+        """The FMU's library as a second ctypes handle, for functions the master prepares itself.
+
+        fmpy's function objects keep their argtypes, so fmpy's own calls still work; these
+        have none and take only ctypes objects, which ctypes passes without converting.  They
+        hold the GIL during the call (ctypes.PyDLL), which saves its release and re-acquisition
+        (about a tenth of a short call), except for an FMU that runs Python inside (pythonfmu's
+        resources/slavemodule.txt): that one is called as fmpy calls it, GIL released, so a
+        Python error its code leaves pending cannot surface in the master.
+        """
+        if self._library is None:
+            runs_python = os.path.isfile(os.path.join(self._unzip_dir, "resources", "slavemodule.txt"))
+            loader = ctypes.CDLL if runs_python else ctypes.PyDLL
+            self._library = loader(self.fmu.dll._name, handle=self.fmu.dll._handle)
+        return self._library
+
+    def _prepared_function(self, name):
+        function = self._prepared_library()[name]  # indexing makes a new function object
+        function.restype = ctypes.c_int
+        function.argtypes = None
+        return function
+
+    def prepared_real_call(self, function, names, buffer, offset):
+        """A function that calls fmi2GetReal or fmi2SetReal (``function``) on the Real variables
+        ``names``, with their values at ``buffer[offset:offset + len(names)]`` (a ctypes double
+        array), and checks the status.  Valid until :meth:`close`.
+        """
+        call = self._prepared_function(function)
+        component = ctypes.c_void_p(self._component)
+        vrs = (fmi2ValueReference * len(names))(*(self.variable(n).valueReference for n in names))
+        references, count = ctypes.byref(vrs), ctypes.c_size_t(len(names))  # byref: ctypes passes it as it is
+        values = ctypes.byref(buffer, offset * ctypes.sizeof(fmi2Real))
+        check, errors = self._check, self.errors
+
+        def call_checked():
+            status = call(component, references, count, values)
+            if status > 1 or errors:
+                check(function, status)
+        return call_checked
+
+    def prepared_step(self, start_time, step):
+        """A function that calls fmi2DoStep from ``start_time.value`` (a ctypes double the caller sets)
+        over ``step`` seconds and checks the status.  Valid until :meth:`close`.
+        """
+        call = self._prepared_function("fmi2DoStep")
+        component, h, no_set_prior = ctypes.c_void_p(self._component), fmi2Real(step), 1  # fmi2True, a C int
+        check, errors = self._check, self.errors
+
+        def do_step():
+            status = call(component, start_time, h, no_set_prior)
             if status > 1 or errors:
                 check("fmi2DoStep", status)
         return do_step
