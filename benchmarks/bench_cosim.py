@@ -230,30 +230,37 @@ def run_bare_calls(case, setup, paths, n_steps):
 
 @contextmanager
 def loop_timer():
-    """Times execution._loop, the stepping loop of simulate (FMU loading and freeing excluded)."""
-    from hoverfmu.cosim.master import execution
+    """Times the stepping loop of simulate, the Python one or the compiled one (FMU loading and freeing excluded)."""
+    from hoverfmu.cosim.master import compiled, execution
 
-    original, times = execution._loop, []
+    originals, times = (execution._loop, compiled.run), []
 
-    def timed_loop(*args):
-        started = time.perf_counter()
-        try:
-            return original(*args)
-        finally:
-            times.append(time.perf_counter() - started)
-    execution._loop = timed_loop
+    def timed(function):
+        def timed_loop(*args):
+            started = time.perf_counter()
+            try:
+                return function(*args)
+            finally:
+                times.append(time.perf_counter() - started)
+        return timed_loop
+    execution._loop, compiled.run = (timed(f) for f in originals)
     try:
         yield times
     finally:
-        execution._loop = original
+        execution._loop, compiled.run = originals
 
 
-def run_master(setup, paths):
-    """(loop seconds, simulate seconds, RunResult) of our master."""
+def run_master(setup, paths, python_loop=False):
+    """(loop seconds, simulate seconds, RunResult) of our master (``python_loop``: not the compiled loop)."""
+    from hoverfmu.cosim.master import compiled
     from hoverfmu.cosim.master.execution import simulate
 
-    with loop_timer() as loop:
-        result = simulate(setup.system, paths, setup.scenario.step, setup.scenario.t_end)
+    compiled_run, compiled._run = compiled._run, (False if python_loop else compiled._run)
+    try:
+        with loop_timer() as loop:
+            result = simulate(setup.system, paths, setup.scenario.step, setup.scenario.t_end)
+    finally:
+        compiled._run = compiled_run
     assert result.status == "ok", result.message
     return loop[0], result.wall_time_s, result
 
@@ -312,6 +319,9 @@ def measure_loops(library, fmu_dirs, repeat):
                 rows.setdefault(f"master loop, {kind}", []).append(loop_s)
                 rows.setdefault(f"simulate() incl. load, {kind}", []).append(simulate_s)
                 z[f"master, {kind}"] = result.column("z")
+            loop_s, _, result = run_master(setup, paths["native"], python_loop=True)
+            rows.setdefault("master loop in Python, native", []).append(loop_s)
+            z["master in Python, native"] = result.column("z")
             if library is not None:
                 for name, (seconds, values) in (
                         ("C RK4 at 1e-4 s", run_rk4(library, case, setup)),
@@ -379,13 +389,16 @@ def print_loops(times, traces, errors, repeat):
             continue
         per_step = {name: statistics.median(seconds) / n_steps * 1e6 for name, seconds in rows.items()}
         model, host = per_step["C model equations"], per_step["C host loop, native"]
-        bare, master = per_step["Python, the 6 ctypes calls alone"], per_step["master loop, native"]
-        print(f"per step, native: model {model:.3f} us, FMI calls {host - model:.3f} us, "
-              f"master {master - host:.3f} us: calling C from Python {bare - host:.3f} us, "
-              f"the master's own work {master - bare:.3f} us")
+        bare, master = per_step["Python, the 6 ctypes calls alone"], per_step["master loop in Python, native"]
+        compiled = per_step["master loop, native"]
+        print(f"per step, native: model {model:.3f} us, FMI calls {host - model:.3f} us; "
+              f"the compiled master loop adds {compiled - host:.3f} us; the master loop in Python adds "
+              f"{master - host:.3f} us: calling C from Python {bare - host:.3f} us, "
+              f"the Python loop's own work {master - bare:.3f} us")
         print(f"per step, pythonfmu: model + FMI calls {per_step['C host loop, pythonfmu']:.3f} us, "
               f"master {per_step['master loop, pythonfmu'] - per_step['C host loop, pythonfmu']:.3f} us")
-        others = ("C host loop, native", "C model equations", "Python, the 6 ctypes calls alone")
+        others = ("C host loop, native", "C model equations", "Python, the 6 ctypes calls alone",
+                  "master in Python, native")
         same = all(np.array_equal(z["master, native"], z[k]) for k in others)
         print(f"{', '.join(others)}: our native master's z bit for bit: {same}")
 

@@ -22,6 +22,11 @@ class CompileError(RuntimeError):
     """A compiler that exists failed on our sources (a bug to report, not a missing tool)."""
 
 
+def cache_root():
+    """Where hoverfmu keeps what it builds: $HOVERFMU_CACHE, default ~/.cache/hoverfmu."""
+    return Path(os.environ.get("HOVERFMU_CACHE", Path.home() / ".cache" / "hoverfmu"))
+
+
 def fmi_headers():
     """fmpy's copy of the FMI 2.0 headers (the standard's own files), or None."""
     try:

@@ -21,7 +21,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 ALLOWED = {
     # layer: the layers it may import
-    "master": {"master", "fmus.common.blocks"},
+    "master": {"master", "fmus.common.blocks", "fmus.compiler"},  # generic signal blocks; a C compiler
     "hover": {"master", "hover", "fmus"},
     "verification": {"master", "hover", "verification", "fmus"},
     "studies": {"master", "hover", "studies", "fmus"},
@@ -48,7 +48,10 @@ def layer_of(module):
     """'master', 'fmus', 'fmus.common.blocks', ... of a hoverfmu module name, None outside hoverfmu."""
     parts = module.split(".")
     if parts[:2] == ["hoverfmu", "fmus"]:
-        return "fmus.common.blocks" if module.startswith("hoverfmu.fmus.common.blocks") else "fmus"
+        for generic in ("fmus.common.blocks", "fmus.compiler"):
+            if module.startswith(f"hoverfmu.{generic}"):
+                return generic
+        return "fmus"
     if parts[:2] == ["hoverfmu", "cosim"] and len(parts) > 2:
         return parts[2]
     return "cosim-top" if module == "hoverfmu.cosim" else None
@@ -63,7 +66,7 @@ def test_each_cosim_layer_imports_only_downward(layer):
             if target is None:
                 continue
             allowed = ALLOWED[layer]
-            if target not in allowed and not (target == "fmus.common.blocks" and "fmus" in allowed):
+            if target not in allowed and not (target.startswith("fmus.") and "fmus" in allowed):
                 wrong.append(f"{path.relative_to(REPO)} imports {module}")
     assert wrong == []
 

@@ -9,16 +9,14 @@ file into place).
 """
 
 import hashlib
+import importlib.metadata
 import os
 import shutil
 import sys
 import tempfile
 from pathlib import Path
 
-import pythonfmu
-
-from hoverfmu.fmus.build import build_all_isolated
-from hoverfmu.fmus.compiler import PLATFORMS, find_compiler
+from hoverfmu.fmus.compiler import PLATFORMS, cache_root, find_compiler
 from hoverfmu.fmus.models import FMUS_DIR, MODELS
 
 PACKED = ("*.py", "*.c", "*.h", "*.md", "*.csv")
@@ -36,17 +34,13 @@ def source_hash(native=False):
     and home for native hosts; the compilers, because they decide which
     binaries an FMU carries.
     """
-    digest = hashlib.sha256(f"{kind_name(native)}|{pythonfmu.__version__}".encode())
+    digest = hashlib.sha256(f"{kind_name(native)}|{importlib.metadata.version('pythonfmu')}".encode())
     digest.update(f"{sys.version}|{sys.base_prefix}".encode())
     digest.update("|".join(str(find_compiler(p)) for p in PLATFORMS).encode())
     for path in sorted(p for pattern in PACKED for p in FMUS_DIR.rglob(pattern)):
         digest.update(str(path.relative_to(FMUS_DIR)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
-
-
-def cache_root():
-    return Path(os.environ.get("HOVERFMU_CACHE", Path.home() / ".cache" / "hoverfmu"))
 
 
 def fmu_paths(directory=None, names=tuple(MODELS), native=False):
@@ -64,6 +58,8 @@ def fmu_paths(directory=None, names=tuple(MODELS), native=False):
     folder = cache_root() / f"fmus-{kind_name(native)}-{source_hash(native)}"
     missing = [name for name in names if not (folder / f"{name}.fmu").is_file()]
     if missing:
+        from hoverfmu.fmus.build import build_all_isolated  # only when building: its imports cost a run
+
         folder.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix="building-", dir=folder.parent))
         try:

@@ -154,6 +154,17 @@ class FixedStepAlgorithm:
         set_values = target.prepared_real_call("fmi2SetReal", link.target_names, self.row, link.offset)
         return set_values if link.passes_through else _deliverer(self.row, link, set_values)
 
+    def prepared_calls(self):
+        """(exchange calls, steps) when every call of the loop is a prepared FMI call (no function
+        block computes a value), for the compiled loop; else None."""
+        if not all(hasattr(call, "plan") for call in self._exchange + self._steppers):
+            return None
+        return list(self._exchange), list(self._steppers)
+
+    def bounds(self):
+        """[(index into the row, bound, column)] of the bounded columns."""
+        return list(self._bounds)
+
     def exchange(self):
         """Move data for the current communication point (into :attr:`row` and the inputs)."""
         for call in self._exchange:

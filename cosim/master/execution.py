@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hoverfmu.cosim.master import compiled
 from hoverfmu.cosim.master.algorithm import FixedStepAlgorithm
 from hoverfmu.cosim.master.observers import TimeSeriesObserver
 from hoverfmu.cosim.master.slave import FmuCallError, FmuSlave
@@ -71,7 +72,12 @@ def simulate(system, fmu_paths, step, t_end, record_every=1, progress=None):
             slaves[component.name].instantiate(component.parameters, 0.0, t_end)
         algorithm = FixedStepAlgorithm(system, slaves, step, n_steps)
         observer = TimeSeriesObserver(algorithm.columns, algorithm.row, algorithm.column_indices, step, record_every)
-        status, message, k, failed_at = _loop(algorithm, observer, step, n_steps, progress)
+        compiled_loop = compiled.plan(algorithm, slaves, step, n_steps, record_every, progress)
+        if compiled_loop is not None:
+            status, message, k, failed_at = compiled.run(compiled_loop, observer, step, n_steps, progress,
+                                                         FmuCallError)
+        else:
+            status, message, k, failed_at = _loop(algorithm, observer, step, n_steps, progress)
     finally:
         for slave in slaves.values():
             slave.close()
@@ -80,6 +86,7 @@ def simulate(system, fmu_paths, step, t_end, record_every=1, progress=None):
 
 
 def _loop(algorithm, observer, step, n_steps, progress):
+    """The fixed-step loop (its twin in C: compiled_loop.c, for systems without function blocks)."""
     exchange, observe, out_of_bounds, advance = (algorithm.exchange, observer.observe, algorithm.out_of_bounds,
                                                  algorithm.step)
     k, stepping = 0, False

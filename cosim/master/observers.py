@@ -33,6 +33,11 @@ class TimeSeriesObserver:
         else:
             self._pending = (k, bytes(self._row))
 
+    def add_rows(self, data, pending=None):
+        """Rows recorded elsewhere (the compiled loop): their bytes, and (k, bytes) of a skipped last row."""
+        self._data += data
+        self._pending = pending
+
     def finish(self):
         """Add the final row if decimation skipped it; return (columns, data)."""
         width = len(self._row)

@@ -185,6 +185,17 @@ class FmuSlave:
                 check("fmi2DoStep", status)
         return do_step
 
+    @property
+    def reports_every_error(self):
+        """True for an FMU with hoverfmu's FMI front, which answers every error with an error status
+        (a call can then be judged by its status alone, as the compiled loop does)."""
+        if not (self.description.generationTool or "").startswith("hoverfmu"):
+            return False
+        identifier = self.description.coSimulation.modelIdentifier
+        binaries = os.path.join(self._unzip_dir, "binaries", platform)
+        behind_front = os.path.isfile(os.path.join(binaries, f"{identifier}_pythonfmu.so"))
+        return behind_front or not os.path.isfile(os.path.join(self._unzip_dir, "resources", "slavemodule.txt"))
+
     # --- the master's loop: calls whose arguments are made once ------------------------
     def _prepared_library(self):
         """The FMU's library as a second ctypes handle, for functions the master prepares itself.
@@ -224,6 +235,11 @@ class FmuSlave:
             status = call(component, references, count, values)
             if status > 1 or errors:
                 check(function, status)
+        # what the compiled loop needs (hoverfmu.cosim.master.compiled): the call's raw arguments, and its check
+        call_checked.plan = (ctypes.cast(call, ctypes.c_void_p).value, self._component, ctypes.addressof(vrs),
+                             len(names), ctypes.addressof(buffer) + offset * ctypes.sizeof(fmi2Real))
+        call_checked.keep = vrs
+        call_checked.fail = lambda status: check(function, status)
         return call_checked
 
     def prepared_step(self, start_time, step):
@@ -238,6 +254,8 @@ class FmuSlave:
             status = call(component, start_time, h, no_set_prior)
             if status > 1 or errors:
                 check("fmi2DoStep", status)
+        do_step.plan = (ctypes.cast(call, ctypes.c_void_p).value, self._component)
+        do_step.fail = lambda status: check("fmi2DoStep", status)
         return do_step
 
     def close(self):

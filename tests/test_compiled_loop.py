@@ -1,0 +1,73 @@
+"""The compiled master loop (cosim/master/compiled_loop.c) does exactly what the Python loop does.
+
+Both loops make the same prepared FMI calls in the same order, so the recorded
+data, status, message, failure time and progress points must be identical,
+not close: every comparison here is exact.
+"""
+
+import numpy as np
+import pytest
+
+from hoverfmu.cosim import Scenario
+from hoverfmu.cosim.master import compiled
+from hoverfmu.cosim.master.execution import simulate
+from hoverfmu.fmus.compiler import missing_reason
+
+CASES = {
+    "es": dict(),
+    "pid": dict(controller="pid", t_end=1.0),
+    "open loop, decimated": dict(controller="open-loop", record_every=7),
+    "bound left": dict(params={"plant.kd1": 0.0, "plant.kd2": 0.0, "controller.K": 1e9}),
+    "non-finite state": dict(params={"plant.kd1": 0.0, "plant.kd2": 0.0, "plant.kd3": 0.0, "controller.a": 1e150}),
+    "wdot2 as published": dict(objective="wdot2"),
+    "tau wiring": dict(wiring="tau", step=1e-4, t_end=0.5, record_every=10),
+}
+
+
+@pytest.fixture(autouse=True)
+def _compiler():
+    if missing_reason("linux64") is not None:
+        pytest.skip(f"{missing_reason('linux64')}: the master loop cannot be compiled, the Python loop runs")
+
+
+def both_loops(scenario, paths, monkeypatch):
+    """(outcome of the Python loop, outcome of the compiled loop), each (result, progress points)."""
+    outcomes = []
+    for force_python in (True, False):
+        monkeypatch.setattr(compiled, "_run", False if force_python else None)
+        progress = []
+        result = simulate(scenario.setup.system, paths, scenario.step, scenario.t_end, scenario.record_every,
+                          progress.append)
+        outcomes.append((result, progress))
+    return outcomes
+
+
+def assert_identical(python, compiled_):
+    (a, progress_a), (b, progress_b) = python, compiled_
+    assert a.columns == b.columns and a.data.shape == b.data.shape
+    assert np.array_equal(a.data, b.data, equal_nan=True)
+    assert (a.status, a.message, a.steps, a.failed_at_s) == (b.status, b.message, b.steps, b.failed_at_s)
+    assert progress_a == progress_b
+
+
+@pytest.mark.parametrize("kind, case", [("native", case) for case in CASES]
+                         + [("pythonfmu", "es"), ("pythonfmu", "bound left")])  # 10x the time: two cases
+def test_the_compiled_loop_gives_the_python_loops_run(fmu_dirs, kind, case, monkeypatch):
+    scenario = Scenario(**{"t_end": 2.0, **CASES[case]})
+    python, compiled_ = both_loops(scenario, fmu_dirs[kind], monkeypatch)
+    assert_identical(python, compiled_)
+    if case in ("bound left", "non-finite state", "wdot2 as published"):
+        assert python[0].status == "diverged" and python[0].failed_at_s is not None
+
+
+def test_the_compiled_loop_runs_when_it_can_and_only_then(fmu_dirs, monkeypatch):
+    """Used for plain connections between FMUs with hoverfmu's front; a function block runs in Python."""
+    runs = []
+    original = compiled.run
+    monkeypatch.setattr(compiled, "run", lambda *args: runs.append(1) or original(*args))
+    monkeypatch.setattr(compiled, "_run", None)
+    for options, expected in ((dict(), 1), (dict(delay=0.02), 0), (dict(noise_var=1e-6), 0)):
+        scenario = Scenario(t_end=0.2, native=True, **options)
+        runs.clear()
+        simulate(scenario.setup.system, fmu_dirs["native"], scenario.step, scenario.t_end)
+        assert len(runs) == expected, options
