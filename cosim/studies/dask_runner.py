@@ -130,7 +130,6 @@ class FmuPlugin(WorkerPlugin):
             raise RuntimeError(f"worker {worker.address} runs Python %s on %s %s; the FMUs need Python %s on %s %s"
                                % (*_runtime(), *self.needs))
         import hoverfmu.cosim.hover.api  # noqa: F401  warm the worker: the first run then costs what a run costs
-        import control  # noqa: F401  (python-control, for the summary's step metrics, imports in ~1 s)
 
         folder = Path(worker.local_directory) / _folder_name(self.fmu_hash)
         if folder.is_dir():
