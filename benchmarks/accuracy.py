@@ -1,7 +1,9 @@
 """Full-length accuracy of the co-simulation against the reference solver.
 
 For every acceptance case (six species ES J=z^2 10 s, hawkmoth with delay
-0.047 s, hawkmoth hand-tuned PID 20 s, the tau wiring) and every wiring,
+0.047 s, hawkmoth ES with washout, low-pass and demodulation phase (the
+stored trace hawkmoth_es_z2_w0_0.2_filters), hawkmoth hand-tuned PID 20 s)
+and every wiring,
 prints max|z_cosim - z_ref| / max|z_ref| at several communication steps, and
 the ES/PID step metrics beside the paper's tab:ES_PID_disturbance.
 The reference solves dominate the run time (about 1 min on 2 cores).
@@ -16,10 +18,14 @@ import numpy as np
 
 from hoverfmu.cosim.hover.paper import ES_VS_HAND_PID
 from hoverfmu.cosim.hover.scenario import DEFAULT_STEP, Scenario
+from hoverfmu.cosim.verification.traces import CATALOG
 from hoverfmu.fmus.common.species import SPECIES
+
+FILTERED = CATALOG["hawkmoth_es_z2_w0_0.2_filters"][0]
 
 CASES = [(f"{s} ES", Scenario(species=s)) for s in SPECIES] + [
     ("hawkmoth ES delay 0.047 s", Scenario(delay=0.047)),
+    ("hawkmoth ES filters", FILTERED),
     ("hawkmoth hand PID 20 s", Scenario(controller="pid", t_end=20.0)),
 ]
 GRID = 0.01  # compare on a common 10 ms grid so that every step size shares the reference

@@ -393,19 +393,21 @@ def _export_ssp(args):
 def _reproduce(args):
     from hoverfmu.cosim.studies import reproduce
     from hoverfmu.cosim.studies.dask_runner import ClusterError, open_client, ship_fmus
+    from hoverfmu.cosim.studies.sweep import SweepError
 
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} is a file, not a folder")
     files = _cluster_inputs(args)
     budget = reproduce.QUICK_BUDGET if args.quick else reproduce.FULL_BUDGET
+    native = bool(args.native)
     try:
         with open_client(args.workers, args.scheduler) as client:
             fmu_hash = ship_fmus(client, files)
             results = reproduce.reproduce(args.out, args.quick,
                                           reproduce.dask_runner(client, fmu_hash, args.out / "runs"),
-                                          reproduce.dask_tuner(client, fmu_hash, budget),
-                                          reproduce.budget_text(budget))
-    except ClusterError as error:
+                                          reproduce.dask_tuner(client, fmu_hash, budget, native=native),
+                                          reproduce.budget_text(budget), native=native)
+    except (ClusterError, SweepError) as error:
         raise UsageError(str(error)) from None
     print(f"report: {args.out / 'report.md'} and report.html, results.json ({results['elapsed_s'] / 60:.1f} min)")
     return 0

@@ -1,11 +1,16 @@
-"""Pieces of `hoverfmu reproduce` (the whole report runs in `make reproduce-quick`, about 2 min)."""
+"""Pieces of `hoverfmu reproduce` (the whole report runs in `make reproduce-quick`, a few minutes)."""
 
 import json
 
 import pytest
 
+from hoverfmu.cosim.hover import paper
 from hoverfmu.cosim.studies import reproduce
 from hoverfmu.cosim.studies.reproduce import Report, amplitude_step, difference, section_wdot2, sequential_runner
+
+SECTIONS = ("section_species", "section_trajectories", "section_open_loop", "section_amplitude", "section_es_vs_pid",
+            "section_delay_noise", "section_smoothing", "section_eigenvalues", "section_wdot2", "section_beyond")
+"""reproduce()'s sections without a tuner, in the order the report shows them."""
 
 
 def test_amplitude_step_gives_40_samples_per_cycle():
@@ -27,13 +32,90 @@ def test_wdot2_section_reports_the_published_case_as_diverged(tmp_path):
     assert title.startswith("10.") and "+106.5 1/s" in paragraphs[1]
 
 
-def test_report_md_html_and_results_json_are_written(tmp_path, monkeypatch):
-    # only the species table: the other sections are exercised above and in `make reproduce-quick`
-    for name in ("section_trajectories", "section_open_loop", "section_delay_noise", "section_smoothing",
-                 "section_es_vs_pid", "section_eigenvalues", "section_wdot2"):
-        monkeypatch.setattr(reproduce, name, lambda report, *args: None)
-    results = reproduce.reproduce(tmp_path, quick=True)
+def record_sections(monkeypatch, seen):
+    """Replace every section by one that records (name, report.native) and adds a section titled by its name."""
+    for name in SECTIONS:
+        def fake(report, *args, name=name):
+            seen.append((name, report.native))
+            report.add(name.removeprefix("section_"), "text")
+        monkeypatch.setattr(reproduce, name, fake)
+
+
+def test_report_shows_sections_in_the_order_added_and_writes_md_html_json(tmp_path, monkeypatch):
+    seen = []
+    record_sections(monkeypatch, seen)
+    results = reproduce.reproduce(tmp_path, quick=True, native=True)
+    assert [name for name, _ in seen] == list(SECTIONS) and all(native for _, native in seen)
+    text = (tmp_path / "report.md").read_text()
+    headings = [line[3:] for line in text.splitlines() if line.startswith("## ")]
+    assert headings == [name.removeprefix("section_") for name in SECTIONS]
+    assert "`hoverfmu reproduce --quick --native`" in text and "native (C) FMUs" in text
     stored = json.loads((tmp_path / "results.json").read_text())
-    assert stored["quick"] is True and stored["elapsed_s"] == pytest.approx(results["elapsed_s"])
+    assert stored["quick"] is True and stored["native"] is True
+    assert stored["elapsed_s"] == pytest.approx(results["elapsed_s"])
     assert (tmp_path / "report.html").read_text().startswith("<!DOCTYPE html>")
-    assert "## 1. Species parameters" in (tmp_path / "report.md").read_text()
+
+
+@pytest.fixture(scope="module")
+def es_vs_pid_native(native_fmu_dir, tmp_path_factory):
+    """Section 5 and 5b with the native FMUs, every scenario the runner was given recorded."""
+    given = []
+
+    def runner(scenarios, name):
+        given.extend(scenarios)
+        return sequential_runner(scenarios, name, native_fmu_dir)
+    report = Report(tmp_path_factory.mktemp("es_vs_pid"), native=True)
+    reproduce.section_es_vs_pid(report, runner)
+    return report, given
+
+
+def test_es_vs_pid_runs_every_scenario_with_the_chosen_kind(es_vs_pid_native):
+    report, given = es_vs_pid_native
+    assert given and all(s.native for s in given)
+    assert [title[:3] for title, _ in report.sections] == ["5. ", "5b."]
+
+
+def test_the_a160_reading_reproduces_the_published_es_column(es_vs_pid_native):
+    report, _ = es_vs_pid_native
+    reading = report.results["es_vs_pid_a160"]
+    assert set(reading) == {str(w0) for w0 in paper.W0_CASES}
+    assert all(set(v) == set(report.results["es_vs_pid"][w0]) for w0, v in reading.items())  # the same fields
+    # measured: 9 of the 10 published ES numbers to two decimals (w0 = -0.1: 22.40 % against 22.41 %)
+    matches = [round(reading[str(w0)][key], 2) == published
+               for w0 in paper.W0_CASES
+               for key, published in (("es_overshoot_pct", paper.ES_VS_HAND_PID[w0][0]),
+                                      ("es_settling_s", paper.ES_VS_HAND_PID[w0][2]))]
+    assert sum(matches) >= 9
+    evidence = report.results["es_a160_evidence"]
+    # the hover height is the PID's set point 0.1 m (measured 0.0997 m for every w0; 2e-3 covers the ripple)
+    assert all(z == pytest.approx(0.1, abs=2e-3) for z in evidence["hover_z_m"].values())
+    # a = 159.5 and 160.5 move the overshoot by 0.05-0.22 points: the reading is pinned to 160
+    shifts = [abs(evidence["neighbours"][a][str(w0)]["es_overshoot_pct"] - reading[str(w0)]["es_overshoot_pct"])
+              for a in ("159.5", "160.5") for w0 in paper.W0_CASES]
+    assert min(shifts) > 0.02 and max(shifts) < 0.5
+
+
+def test_open_loop_section_runs_the_chosen_kind(monkeypatch, tmp_path, native_fmu_dir):
+    from hoverfmu.cosim.hover import api
+
+    kinds, real_run = [], api.run
+
+    def recording_run(scenario, fmu_dir=None, progress=None):
+        kinds.append(scenario.native)
+        return real_run(scenario, native_fmu_dir if scenario.native else fmu_dir, progress)
+    monkeypatch.setattr(api, "run", recording_run)
+    reproduce.section_open_loop(Report(tmp_path, native=True))
+    assert kinds == [True, True]
+
+
+def test_dask_runner_stores_each_grid_under_its_name_and_keeps_failure_times(client, fmu_hash, tmp_path):
+    from hoverfmu.cosim import Scenario
+
+    runner = reproduce.dask_runner(client, fmu_hash, tmp_path, progress=False)
+    scenarios = [Scenario(t_end=1.0, objective="wdot2"), Scenario(t_end=1.0), Scenario(t_end=1.0)]  # one duplicate
+    summaries = runner(scenarios, "a-grid")
+    assert [s["status"] for s in summaries] == ["diverged", "ok", "ok"]
+    assert 0.0 < summaries[0]["failed_at_s"] < 1.0 and summaries[1]["failed_at_s"] is None  # wdot2: ~0.15 s
+    assert len(list((tmp_path / fmu_hash / "a-grid" / "runs").glob("*.json"))) == 2
+    manifest = json.loads((tmp_path / fmu_hash / "a-grid" / "sweep.json").read_text())
+    assert manifest["grid"] == "a-grid" and manifest["runs"] == 2 and manifest["fmu_hash"] == fmu_hash

@@ -355,7 +355,7 @@ def test_sweep_on_an_existing_cluster_whose_worker_has_no_fmus(tmp_path, fmu_dir
         assert main(["sweep", str(sweep), "--scheduler", address, "--fmu-dir", str(fmu_dir), "--out", str(out)]) == 0
         assert {r["status"] for r in rows(out)} == {"ok"} and len(rows(out)) == 4
         assert list((tmp_path / "worker").rglob("FlappingPlant.fmu"))  # the plugin wrote them there
-        assert not (tmp_path / "worker-cache").exists()  # nothing was built on the worker side
+        assert not list((tmp_path / "worker-cache").rglob("*.fmu"))  # no FMU was built on the worker side
     finally:
         for process in reversed(started):
             process.terminate()

@@ -131,3 +131,74 @@ def test_verify_table_numbers_are_the_checks(short_traces, fmu_dir):
     checks = results[0][1]
     assert all(f"{c.error:.2e}/{c.tolerance:.1e}" in text for c in checks)
     assert np.isfinite([c.error for c in checks]).all()
+
+
+# --- ES filters, and a loop that diverges ------------------------------------------------------------
+
+FILTERED = "hawkmoth_es_z2_w0_0.2_filters"
+
+
+@pytest.mark.parametrize("kind", ["pythonfmu", "native"])
+def test_filtered_es_trace_passes_verify_with_both_kinds(kind, request):
+    """Washout, low-pass and demodulation phase on (stored trace): the co-simulation within verify's tolerances."""
+    from hoverfmu.cosim.verification.verify import verify
+
+    fmus = request.getfixturevalue("fmu_dir" if kind == "pythonfmu" else "native_fmu_dir")
+    [(name, checks, note)] = verify([FILTERED], None, TRACES_DIR, fmus, native=kind == "native")
+    assert note == "" and all(c.passed for c in checks), [(c.name, c.error, c.tolerance) for c in checks]
+    # the filters are on: the trace must differ from the plain ES trace by far more than the tolerances
+    plain, filtered = (read_trace(paths(n)["ref"])[1] for n in ("hawkmoth_es_z2_w0_0.2", FILTERED))
+    assert abs(filtered[-1, 1] - plain[-1, 1]) > 100 * next(c.tolerance for c in checks if c.name == "final z")
+
+
+@pytest.fixture(scope="module")
+def hawkmoth_40s_reference(tmp_path_factory):
+    """`hoverfmu reference --species hawkmoth --t-end 40`: (exit code, wall s, RSS growth bytes, summary, trace)."""
+    import resource
+    import time
+
+    out = tmp_path_factory.mktemp("reference_40s")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    started = time.perf_counter()
+    code = main(["reference", "--species", "hawkmoth", "--t-end", "40", "--out", str(out)])
+    elapsed = time.perf_counter() - started
+    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024  # Linux reports KiB
+    return code, elapsed, grown, json.loads((out / "summary.json").read_text()), read_trace(out / "trace.csv")
+
+
+def first_time_beyond(t, z, level):
+    """The first sample time with |z| > level (m)."""
+    outside = np.nonzero(np.abs(z) > level)[0]
+    return float(t[outside[0]]) if outside.size else None
+
+
+def test_reference_of_the_diverging_hawkmoth_run_stops_at_divergence_in_seconds(hawkmoth_40s_reference, capsys):
+    code, elapsed, grown, summary, _ = hawkmoth_40s_reference
+    assert code == 1 and summary["status"] == "diverged"
+    # issue 10's independent RK4 (h = 1e-4 and 1e-5 s) diverges at 29.3 s, stated to 0.1 s
+    assert summary["failed_at_s"] == pytest.approx(29.3, abs=0.05)
+    # it used to run > 20 min and reach 4.3 GB; now about 7 s (2-core machine) and a few MB for the trace
+    assert elapsed < 60.0 and grown < 300e6, (elapsed, grown)
+
+
+def test_cosimulation_of_hawkmoth_a180_diverges_when_the_reference_does(hawkmoth_40s_reference, native_fmu_dir):
+    """Table III's hawkmoth point over 40 s: both solvers diverge, at the same time.
+
+    The growing mode amplifies the step's error, so this runs at 2.5e-4 s (at the default 2 ms the
+    co-simulation diverges 0.6 s late: 29.91 s).  Two times are compared: when |z| first exceeds
+    1 m (the hover is lost; measured 29.1795 s against the reference's 29.194 s, converging with the
+    step: 0.044 s apart at 5e-4 s, 0.002 s at 1e-4 s), within 0.03 s; and the time each run stops
+    (29.259 s against 29.3175 s), within 0.1 s: after |z| = 1 m the state blows up in about 0.1 s,
+    where the reference stops at its |z| = 1 km event and the co-simulation a little earlier, when
+    its fixed-step plant integrator goes non-finite.  Native FMUs: the pythonfmu kind gives the same
+    trajectory bit for bit (tests/test_native.py), at 3x the time.
+    """
+    from hoverfmu.cosim import run
+
+    _, _, _, summary, (columns, reference) = hawkmoth_40s_reference
+    result, co = run(Scenario(t_end=40.0, step=2.5e-4, record_every=4, native=True), native_fmu_dir)
+    assert co["status"] == "diverged"
+    assert co["failed_at_s"] == pytest.approx(summary["failed_at_s"], abs=0.1)
+    lost_ref = first_time_beyond(reference[:, columns.index("time")], reference[:, columns.index("z")], 1.0)
+    lost_co = first_time_beyond(result.column("time"), result.column("z"), 1.0)
+    assert lost_co == pytest.approx(lost_ref, abs=0.03)

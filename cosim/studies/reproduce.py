@@ -41,14 +41,23 @@ EIGEN_CASES = ("open_loop", "pid_optimal", "es_z2", "es_wdot2")
 
 @dataclass
 class Report:
-    """Markdown sections, figures and machine-readable results being assembled."""
+    """Markdown sections, figures and machine-readable results being assembled.
+
+    Sections are shown in the order they are added.  ``native`` is the FMU
+    kind of every co-simulation of the report (:meth:`scenario`).
+    """
 
     out: Path
+    native: bool = False
     sections: list = field(default_factory=list)
     results: dict = field(default_factory=dict)
 
     def add(self, title, *paragraphs):
         self.sections.append((title, list(paragraphs)))
+
+    def scenario(self, **options):
+        """A :class:`Scenario` of the report's FMU kind."""
+        return Scenario(native=self.native, **options)
 
     def figure(self, name, fig):
         path = self.out / name
@@ -77,11 +86,12 @@ def fmt(value, spec=".4g"):
     return "n/a" if value is None or (isinstance(value, float) and not np.isfinite(value)) else format(value, spec)
 
 
-def sequential_runner(scenarios):
-    """Summaries of scenarios run one after the other (the sweep engine replaces this)."""
+def sequential_runner(scenarios, name=None, fmu_dir=None):
+    """Summaries of ``scenarios`` run one after the other in this process (``name``, the grid's label, is
+    unused; :func:`dask_runner` is the parallel, resumable runner).  ``fmu_dir``: FMUs of the scenarios' kind."""
     from hoverfmu.cosim.hover.api import run
 
-    return [run(s)[1] for s in scenarios]
+    return [run(s, fmu_dir)[1] for s in scenarios]
 
 
 # --- 1. species tables --------------------------------------------------------
@@ -143,7 +153,7 @@ def section_trajectories(report, quick):
         hover, hover_axes = plt.subplots(1, 3, figsize=(10, 2.6))
         for column, objective in enumerate(("z2", "wdot2")):
             step = amplitude_step(f) if objective == "z2" else None  # None: the ES default
-            result, summary = run(Scenario(species=name, objective=objective, t_end=t_end, step=step))
+            result, summary = run(report.scenario(species=name, objective=objective, t_end=t_end, step=step))
             outcomes[(name, objective)] = summary
             if objective == "z2":
                 amplitudes[name] = summary["flap_amplitude_rad"]
@@ -170,11 +180,34 @@ def section_trajectories(report, quick):
                    report.figure(f"hover_{name}.png", hover))
     report.results["flap_amplitude_rad"] = amplitudes
     report.results["es_outcomes"] = {f"{n}/{o}": s["status"] for (n, o), s in outcomes.items()}
-    diverged = [f"{n} (t = {s['message'].split('t = ')[1].split(' s')[0]} s)"
-                for (n, o), s in outcomes.items() if o == "wdot2" and s["status"] != "ok" and "t = " in s["message"]]
+    diverged = [f"{n} (t = {s['failed_at_s']:.4g} s)" for (n, o), s in outcomes.items()
+                if o == "wdot2" and s["status"] == "diverged" and s["failed_at_s"] is not None]
     if diverged:
+        fine = {name: run(report.scenario(species=name, objective="wdot2", t_end=t_end, step=WDOT2_CHECK_STEP))[1]
+                for name in SPECIES}
+        report.results["wdot2_at_fine_step"] = {n: {"status": s["status"], "failed_at_s": s["failed_at_s"],
+                                                    "final_z": s["final_z"]} for n, s in fine.items()}
         report.add("2b. J = wdot^2 as published", "With Table III's a and K = 0.5 the ES loop with J = wdot^2 "
-                   f"diverges for: {', '.join(diverged)}. Section 10 investigates other readings.")
+                   f"diverges for: {', '.join(diverged)}. This loop is stiff and its fate depends on the step; at "
+                   f"{WDOT2_CHECK_STEP:g} s: " + ", ".join(_wdot2_fate(n, s) for n, s in fine.items())
+                   + ". None hovers. Sections 10 and 11.5 investigate other readings and the classical ES filters.")
+
+
+WDOT2_CHECK_STEP = 2.5e-4
+"""s: the second step at which section 2b runs J = wdot^2 (8x finer than the default)."""
+
+
+def _wdot2_fate(name, summary):
+    if summary["status"] == "diverged":
+        return f"{name} diverges at {summary['failed_at_s']:.4g} s"
+    if summary["status"] == "ok":
+        return f"{name} does not diverge but ends at z = {fmt(summary['final_z'], '.3g')} m"
+    return f"{name} {summary['status']}"
+
+
+def section_amplitude(report):
+    """Table of the flapping amplitudes measured by :func:`section_trajectories`."""
+    amplitudes = report.results["flap_amplitude_rad"]
     rows = []
     for name in SPECIES:
         p = species_parameters(name)
@@ -195,7 +228,7 @@ def section_open_loop(report):
     finals = {}
     frequency = species_parameters("hawkmoth")["f"]
     for controller, colour in (("open-loop", "r"), ("es", "b")):
-        result, summary = run(Scenario(controller=controller, t_end=10.0))
+        result, summary = run(report.scenario(controller=controller, t_end=10.0))
         t = result.column("time")
         finals[controller] = summary["final_z"]
         axes[0].plot(*_thin(t, result.column("z")), colour, lw=0.8, label=controller)
@@ -214,30 +247,97 @@ def section_open_loop(report):
 
 # --- 5. ES vs hand-tuned PID ------------------------------------------------
 
+READING_A = 160.0
+"""rad/s: the dither amplitude of the reading of tab:ES_PID_disturbance in section 5b (found by scanning a)."""
+READING_NEIGHBOURS = (159.5, 160.5)
+
+
+def _es_pid_fields(es, pid):
+    return {"es_overshoot_pct": es["overshoot_pct"], "es_settling_s": es["settling_time_s"],
+            "pid_overshoot_pct": pid["overshoot_pct"], "pid_settling_s": pid["settling_time_s"]}
+
+
+def _span(values, spec=".1f"):
+    finite = [v for v in values if v is not None]
+    return f"{fmt(min(finite), spec)}-{fmt(max(finite), spec)}" if finite else "n/a"
+
+
 def section_es_vs_pid(report, runner):
     w0s = paper.W0_CASES
-    scenarios = [Scenario(w0=w0) for w0 in w0s] + [Scenario(controller="pid", t_end=20.0, w0=w0) for w0 in w0s]
-    summaries = runner(scenarios)
-    es, pid = summaries[:len(w0s)], summaries[len(w0s):]
-    rows, results = [], {}
-    for w0, e, p in zip(w0s, es, pid):
-        published = paper.ES_VS_HAND_PID[w0]
-        results[str(w0)] = {"es_overshoot_pct": e["overshoot_pct"], "es_settling_s": e["settling_time_s"],
-                            "pid_overshoot_pct": p["overshoot_pct"], "pid_settling_s": p["settling_time_s"]}
+    amplitudes = (None, READING_A, *READING_NEIGHBOURS)  # None: Table III's a
+    scenarios = [report.scenario(w0=w0, **({} if a is None else {"params": {"controller.a": a}}))
+                 for a in amplitudes for w0 in w0s]
+    scenarios += [report.scenario(controller="pid", t_end=20.0, w0=w0) for w0 in w0s]
+    summaries = runner(scenarios, "es-vs-pid")
+    es = {a: dict(zip(w0s, summaries[i * len(w0s):(i + 1) * len(w0s)])) for i, a in enumerate(amplitudes)}
+    pid = dict(zip(w0s, summaries[len(amplitudes) * len(w0s):]))
+    rows = []
+    for w0 in w0s:
+        published, e, p = paper.ES_VS_HAND_PID[w0], es[None][w0], pid[w0]
         rows.append((w0, fmt(published[0], ".2f"), fmt(e["overshoot_pct"], ".2f"), fmt(published[1], ".2f"),
                      fmt(p["overshoot_pct"], ".2f"), difference(p["overshoot_pct"], published[1]),
                      fmt(published[2], ".2f"), fmt(e["settling_time_s"], ".2f"), fmt(published[3], ".2f"),
                      fmt(p["settling_time_s"], ".2f"), difference(p["settling_time_s"], published[3])))
-    report.results["es_vs_pid"] = results
+    report.results["es_vs_pid"] = {str(w0): _es_pid_fields(es[None][w0], pid[w0]) for w0 in w0s}
+    ours = [es[None][w0]["overshoot_pct"] for w0 in w0s]
     report.add("5. ES vs hand-tuned PID for five w0 (tab:ES_PID_disturbance)", table(
         ("w0 [m/s]", "ES OS paper", "ES OS ours", "PID OS paper", "PID OS ours", "PID OS diff",
          "ES Ts paper", "ES Ts ours", "PID Ts paper", "PID Ts ours", "PID Ts diff"), rows),
-        "OS: overshoot [%], Ts: 2 % settling time [s] (python-control step_info = MATLAB stepinfo); ES 10 s, "
-        "PID 20 s; hand gains kp = 3.66e-3, ki = 2.936e-3, kd = 2.00e-3. The PID column reproduces within a few "
-        "tenths of a percent. The ES column does not: our overshoot is 12-23 % where the paper has 22-25 %, "
-        "although the trajectory is converged (co-simulation and reference agree to 1e-4, and a fixed-step "
-        "Euler or RK4 solve at 1e-4 s gives 15.9 % and 16.6 %). The difference must lie in how the paper's ES "
-        "runs were set up or measured, which its text does not let us pin down.")
+        "OS: overshoot [%], Ts: 2 % settling time [s] (MATLAB stepinfo's definitions, "
+        "`hoverfmu.cosim.hover.metrics.step_metrics`); ES 10 s, PID 20 s; hand gains kp = 3.66e-3, "
+        "ki = 2.936e-3, kd = 2.00e-3; ES with Table III's a = 180 rad/s, K = 1e4. The PID column reproduces "
+        f"within a few tenths of a percent. The ES column does not: our overshoot is {_span(ours)} % where the "
+        f"paper has {_span([paper.ES_VS_HAND_PID[w0][0] for w0 in w0s])} %, although the trajectory is converged "
+        "(co-simulation and reference agree to 1e-4). Section 5b shows one reading that reproduces it.")
+    _section_reading(report, w0s, es, pid)
+
+
+def _section_reading(report, w0s, es, pid):
+    """5b: tab:ES_PID_disturbance read with a = 160 rad/s, beside a = 180, with the evidence."""
+    reading = es[READING_A]
+    report.results["es_vs_pid_a160"] = {str(w0): _es_pid_fields(reading[w0], pid[w0]) for w0 in w0s}
+    heights = {str(w0): reading[w0]["final_z"] for w0 in w0s}
+    report.results["es_a160_evidence"] = {
+        "hover_z_m": heights, "pid_set_point_m": 0.1,
+        "neighbours": {f"{a:g}": {str(w0): {"es_overshoot_pct": es[a][w0]["overshoot_pct"],
+                                            "es_settling_s": es[a][w0]["settling_time_s"]} for w0 in w0s}
+                       for a in READING_NEIGHBOURS}}
+    rows, matches = [], 0
+    for w0 in w0s:
+        published = paper.ES_VS_HAND_PID[w0]
+        r, t = reading[w0], es[None][w0]
+        matches += sum(v is not None and round(v, 2) == p
+                       for v, p in ((r["overshoot_pct"], published[0]), (r["settling_time_s"], published[2])))
+        rows.append((w0, fmt(published[0], ".2f"), fmt(t["overshoot_pct"], ".2f"), fmt(r["overshoot_pct"], ".2f"),
+                     " / ".join(fmt(es[a][w0]["overshoot_pct"], ".2f") for a in READING_NEIGHBOURS),
+                     fmt(published[2], ".2f"), fmt(t["settling_time_s"], ".2f"), fmt(r["settling_time_s"], ".2f"),
+                     " / ".join(fmt(es[a][w0]["settling_time_s"], ".2f") for a in READING_NEIGHBOURS),
+                     fmt(r["final_z"], ".4f")))
+    neighbours = " and ".join(f"{a:g}" for a in READING_NEIGHBOURS)
+    report.add(f"5b. A reading of the ES column: a = {READING_A:g} rad/s (ours, not the paper's statement)", table(
+        ("w0 [m/s]", "ES OS paper", "ours a = 180", f"ours a = {READING_A:g}", f"ours a = {neighbours}",
+         "ES Ts paper", "ours a = 180", f"ours a = {READING_A:g}", f"ours a = {neighbours}",
+         f"hover z [m], a = {READING_A:g}"), rows),
+        f"With a = {READING_A:g} rad/s instead of Table III's 180 (all else as in section 5: K = 1e4, the code's "
+        f"coefficients, J = z^2, cos dither, the same metrics) {matches} of the 10 published ES numbers come out "
+        "equal to two decimals. The value was found by scanning a, and it is pinned sharply: "
+        f"{neighbours} rad/s move the overshoot by {_neighbour_shift(es, w0s)} percentage points. "
+        f"With a = {READING_A:g} the ES loop hovers at z = {_span(list(heights.values()), '.4f')} m for every w0, "
+        "i.e. at the PID's set point 0.1 m, and the authors' script for these numbers "
+        "(Calculate_Overshoot_settling_for_different_w0.m in their public repository) draws z = 0.1 as "
+        "\"Steady State (0.1)\" beside both controllers' responses (its stepinfo calls use the final value). "
+        "Our reading: the ES runs of that comparison were most likely set to hover at 0.1 m. The paper says "
+        "neither that nor which a was used; Table III gives 180. `results.json`: `es_vs_pid_a160` (same fields "
+        "as `es_vs_pid`) and `es_a160_evidence`. Section 11.1 shows that a = 160 also hovers over 100 s where "
+        "a = 180 does not.")
+
+
+def _neighbour_shift(es, w0s):
+    """The range of |overshoot(a) - overshoot(READING_A)| over the neighbours and the w0, as text."""
+    shifts = [abs(es[a][w0]["overshoot_pct"] - es[READING_A][w0]["overshoot_pct"])
+              for a in READING_NEIGHBOURS for w0 in w0s
+              if es[a][w0]["overshoot_pct"] is not None and es[READING_A][w0]["overshoot_pct"] is not None]
+    return _span(shifts, ".2f")
 
 
 # --- 6. GA-optimal PID --------------------------------------------------------
@@ -260,9 +360,9 @@ def section_ga_pid(report, runner, tuner, budget):
                  **{("hawkmoth", w0): g for w0, g in paper.HAWKMOTH_GA_PID_GAINS.items()}}
     from hoverfmu.cosim.studies.tuning import pid_scenario
 
-    scenarios = [pid_scenario(n, w0, 20.0, None, found[(n, w0)]) for n, w0 in cases]
-    scenarios += [pid_scenario(n, w0, 20.0, None, published[(n, w0)]) for n, w0 in cases]
-    summaries = runner(scenarios)
+    scenarios = [pid_scenario(n, w0, 20.0, None, found[(n, w0)], report.native) for n, w0 in cases]
+    scenarios += [pid_scenario(n, w0, 20.0, None, published[(n, w0)], report.native) for n, w0 in cases]
+    summaries = runner(scenarios, "ga-pid")
     ours, theirs = summaries[:len(cases)], summaries[len(cases):]
     report.results["pid_gains"] = {n: list(found[(n, 0.2)]) for n in SPECIES}
     report.results["pid_gains_hawkmoth_w0"] = {str(w0): list(found[("hawkmoth", w0)]) for w0 in paper.W0_CASES}
@@ -301,9 +401,10 @@ def section_delay_noise(report, runner, quick):
 
     plt = _plt()
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    rows = []
+    rows, statuses = [], set()
     for delay in paper.DELAYS_S:
-        result, summary = run(Scenario(delay=delay))
+        result, summary = run(report.scenario(delay=delay))
+        statuses.add(summary["status"])
         axes[0].plot(*_thin(result.column("time"), result.column("z")), lw=0.7, label=f"t_d = {delay} s")
         rows.append((delay, summary["status"], fmt(summary["final_z"], ".4f"), fmt(summary["overshoot_pct"], ".1f"),
                      fmt(summary["settling_time_s"], ".2f")))
@@ -311,23 +412,22 @@ def section_delay_noise(report, runner, quick):
     axes[0].legend(fontsize=7)
     variances = (1e-8, 1e-7, 1e-6, 1e-5, paper.NOISE_VARIANCE_M2)
     seeds = (1, 2) if quick else (1, 2, 3, 4)
-    grid = [Scenario(noise_var=v, seed=seed) for v in variances for seed in seeds]
-    summaries = runner(grid)
-    noise_rows, stable = [], {}
+    summaries = runner([report.scenario(noise_var=v, seed=seed) for v in variances for seed in seeds], "noise")
+    noise_rows, stable, earliest = [], {}, {}
     for i, variance in enumerate(variances):
         chunk = summaries[i * len(seeds):(i + 1) * len(seeds)]
         ok = [c for c in chunk if c["status"] == "ok"]
         stable[variance] = len(ok) / len(chunk)
-        first_failure = min((float(c["message"].split("t = ")[1].split(" s")[0]) for c in chunk
-                             if c["status"] != "ok" and "t = " in c["message"]), default=None)
+        earliest[variance] = min((c["failed_at_s"] for c in chunk if c["failed_at_s"] is not None), default=None)
         noise_rows.append((f"{variance:g}", f"{len(ok)}/{len(chunk)}",
                            fmt(np.mean([c["final_z"] for c in ok]), ".4f") if ok else "n/a",
-                           fmt(first_failure, ".2f") if first_failure is not None else ""))
+                           fmt(earliest[variance], ".2f") if earliest[variance] is not None else ""))
     for variance in (1e-6, paper.NOISE_VARIANCE_M2):
-        result, summary = run(Scenario(noise_var=variance, seed=1))
+        result, summary = run(report.scenario(noise_var=variance, seed=1))
         label = f"noise variance {variance:g} m^2" + ("" if summary["status"] == "ok" else " (diverged)")
         axes[1].plot(*_thin(result.column("time"), result.column("z")), lw=0.7, label=label)
-    clean, _ = run(Scenario())
+    _, fine = run(report.scenario(noise_var=paper.NOISE_VARIANCE_M2, seed=1, step=1e-4, record_every=20))
+    clean, _ = run(report.scenario())
     axes[1].plot(*_thin(clean.column("time"), clean.column("z")), "k", lw=0.7, label="no noise")
     axes[1].set_ylabel("z [m]")
     axes[1].set_ylim(-0.2, 0.3)
@@ -335,17 +435,33 @@ def section_delay_noise(report, runner, quick):
     axes[1].legend(fontsize=7)
     fig.tight_layout()
     report.results["noise_stable_fraction"] = {f"{v:g}": f for v, f in stable.items()}
+    tolerated = max((v for v in variances if stable[v] == 1.0 and all(stable[u] == 1.0 for u in variances if u < v)),
+                    default=None)
+    published = paper.NOISE_VARIANCE_M2
     report.add("7. Delay and noise on the z feedback (fig:delay_dis)", report.figure("delay_noise.png", fig),
-               "Delay (hawkmoth ES J = z^2, w0 = 0.2 m/s, 10 s): longer transients, still stable, as the paper shows.",
+               "Delay (hawkmoth ES J = z^2, w0 = 0.2 m/s, 10 s): "
+               + ("longer transients, still stable, as the paper shows. " if statuses == {"ok"} else
+                  "not every delay is stable here. ")
+               + "Between these delays the loop is not always stable: section 11.3 finds the first destabilising "
+               "delay and windows of stability about one flapping period apart.",
                table(("delay [s]", "status", "final z [m]", "overshoot [%]", "settling [s]"), rows),
-               "Noise: additive Gaussian noise on the measured z, one draw per communication step (2e-3 s):",
+               "Noise: additive Gaussian noise on the measured z, one draw per communication step (2e-3 s), "
+               f"10 s runs, seeds {', '.join(map(str, seeds))}:",
                table(("variance [m^2]", "stable runs", "mean final z [m]", "earliest divergence [s]"), noise_rows),
-               "**Does not reproduce:** with the paper's variance 1e-4 m^2 (a 1 cm standard deviation on z, which "
-               "itself settles near 7 cm) our ES loop diverges within about a second, for every seed, and also with "
-               "draws held for 0.1 s (Simulink's Random Number default) or drawn every 1e-4 s (the paper's solver "
-               "step). The perturbation 2*z*n of J, multiplied by K*a*Omega = 3e8, random-walks tau_hat by thousands of "
-               "rad/s^2 per second. The loop tolerates variances up to about 1e-6 m^2 (1 mm). The paper does not say "
-               "where exactly its noise entered or how it was sampled; we report what the stated model gives.")
+               ("**Does not reproduce:** with the paper's variance 1e-4 m^2 (a 1 cm standard deviation on z, which "
+                f"itself settles near 7 cm) {round(stable[published] * len(seeds))} of {len(seeds)} of our runs "
+                "stay stable"
+                + (f" (the first diverges at t = {earliest[published]:.2f} s)" if earliest[published] is not None
+                   else "")
+                + "; with draws every 1e-4 s (the paper's solver step, seed 1) the run "
+                + (f"diverges at t = {fine['failed_at_s']:.2f} s" if fine["failed_at_s"] is not None else
+                   f"ends {fine['status']}")
+                + ". The perturbation 2*z*n of J, multiplied by "
+                "K*a*Omega = 3e8, random-walks tau_hat by thousands of rad/s^2 per second. Over these 10 s runs "
+                f"every seed stays stable up to a variance of {fmt(tolerated, 'g')} m^2; over 20 s far less is "
+                "tolerated (section 11.4). The paper does not say where exactly its noise entered or how it was "
+                "sampled; we report what the stated model gives.") if stable[published] < 1.0 else
+               "With the paper's variance 1e-4 m^2 every run stayed stable.")
 
 
 # --- 8. smoothing ---------------------------------------------------------------
@@ -354,8 +470,9 @@ def section_smoothing(report):
     from hoverfmu.cosim.hover.api import reference
 
     plt = _plt()
-    exact, _ = reference(Scenario(w0=0.0, t_end=2.0, record_every=1, step=1e-3))
-    smooth, _ = reference(Scenario(w0=0.0, t_end=2.0, record_every=1, step=1e-3, params={"plant.smooth_n": 50.0}))
+    exact, _ = reference(report.scenario(w0=0.0, t_end=2.0, record_every=1, step=1e-3))
+    smooth, _ = reference(report.scenario(w0=0.0, t_end=2.0, record_every=1, step=1e-3,
+                                          params={"plant.smooth_n": 50.0}))
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
     for axis, key in zip(axes, ("w", "phi_dot")):
         axis.plot(exact.column("time"), exact.column(key), "k", lw=1.2, label="exact |phi_dot|")
@@ -373,15 +490,35 @@ def section_smoothing(report):
 
 # --- 9. eigenvalues ---------------------------------------------------------------
 
-def _pid_sign_note():
+def _relative_differences(values, species, case):
+    """100 (|ours| - |paper|) / |paper| of both eigenvalues of a case, for the given species."""
+    return [100 * (abs(o) - abs(p)) / abs(p) for name in species
+            for o, p in zip(values[name][case], PAPER_EIGENVALUES[name][case])]
+
+
+def _pid_sign_note(values):
     from hoverfmu.cosim.studies import stability
 
+    ours = values["hawkmoth"]["pid_optimal"][1]
+    others = _relative_differences(values, [n for n in SPECIES if n != "hawkmoth"], "pid_optimal")
     flipped = stability.dominant_pair(stability.pid_eigenvalues("hawkmoth", paper.GA_PID_GAINS["hawkmoth"], sign=-1))
     return (f"For hawkmoth the paper's second value, -1.66e4, is what the opposite sign of the feedback gives "
             f"({flipped[1]:.4g}; the textbook u = -C(s)*e applied to this plant's negative gain), with which the slow "
-            "PID poles are unstable; ours with the simulated law is -1.69e4. For the other species the inputs of "
-            "the paper's PID design (trim amplitude, design frequency) are not published; ours give magnitudes "
-            "10-20 % below the paper's, which are above the open loop's.")
+            f"PID poles are unstable; ours with the simulated law is {ours:.3g}. For the other species the inputs of "
+            "the paper's PID design (trim amplitude, design frequency) are not published; our magnitudes differ "
+            f"from the paper's by {min(others):+.0f} % to {max(others):+.0f} %.")
+
+
+def _eigen_differences(values):
+    """Which rows match (within 1 %) and which ES rows differ by more than 3 %, from the data."""
+    open_loop = max(abs(d) for d in _relative_differences(values, SPECIES, "open_loop"))
+    off = [f"{n} {c}" for n in SPECIES for c in ("es_z2", "es_wdot2")
+           if max(abs(d) for d in _relative_differences(values, [n], c)) > 3.0]
+    return (f"Differences: the open loop, which involves only Table II and the trim amplitude, is within "
+            f"{open_loop:.1f} % for every species. "
+            + (f"ES rows more than 3 % off: {', '.join(off)}; there the ES inputs of that species (a, K, or the "
+               "point of linearisation) must differ from Table III's in the paper's computation, which is not "
+               "published for those species." if off else "Every ES row is within 3 %."))
 
 
 def section_eigenvalues(report):
@@ -411,14 +548,14 @@ def section_eigenvalues(report):
         "(reference-notes section 4); the two non-zero eigenvalues of largest magnitude. PID: the averaged "
         "design model (Omega_d = 1.08*2*pi*f as in the authors' gain script; hawkmoth U_trim = 0.004242, "
         "others by shooting) closed with the paper's GA gains through U = kp*e + ki*int(e) + kd*de/dt, the law "
-        "that reproduces the simulated PID results. " + _pid_sign_note(),
+        "that reproduces the simulated PID results. " + _pid_sign_note(values),
         *(["Further modes: " + "; ".join(notes) + "."] if notes else []),
-        "Differences: the open loop, which involves only Table II and the trim amplitude, matches for every "
-        "species; where an ES row differs by more than a few percent (cranefly and dragonfly), the ES inputs "
-        "of that species (a, K, or the point of linearisation) must differ from Table III's in the paper's "
-        "computation, which is not published for those species.",
+        _eigen_differences(values),
         "Note: these averaged eigenvalues are 1e4-1e7 1/s while the simulated transients decay over about a "
-        "second, so they describe the averaged model, not the time scales of the simulations.")
+        "second, so they describe the averaged model, not the time scales of the simulations. For J = z^2 the "
+        "second-order average has tau_hat' = 0 identically (z reaches the dither only through two integrations), "
+        "so its two values are the plant's fast modes and say nothing about whether the loop hovers "
+        "(section 11.5).")
 
 
 # --- 10. J = wdot^2 ----------------------------------------------------------------
@@ -442,8 +579,8 @@ WDOT2_READINGS = (
 def section_wdot2(report, runner):
     from hoverfmu.cosim.studies import stability
 
-    scenarios = [Scenario(**options) for _, options, _ in WDOT2_READINGS]
-    summaries = runner(scenarios)
+    scenarios = [report.scenario(**options) for _, options, _ in WDOT2_READINGS]
+    summaries = runner(scenarios, "wdot2-readings")
     rows = []
     for (label, _, meaning), summary in zip(WDOT2_READINGS, summaries):
         outcome = "stable hover" if summary["status"] == "ok" and abs(summary["final_z"]) < 0.2 else (
@@ -463,12 +600,455 @@ def section_wdot2(report, runner):
         "would still be a re-tuned variant, not a reproduction.")
 
 
+# --- 11. beyond the paper -----------------------------------------------------------
+
+@dataclass(frozen=True)
+class BeyondPlan:
+    """What the "Beyond the paper" studies cover (:data:`FULL_PLAN`, :data:`QUICK_PLAN`)."""
+
+    species: tuple
+    """Long horizon, delay margin and its windows."""
+    region_species: tuple
+    a_factors: tuple
+    K_values: tuple
+    amplitudes: tuple
+    """Hawkmoth dither amplitudes (rad/s) of the long-horizon scan."""
+    amplitude_t_end: float
+    delay_max: float
+    window_delays: tuple
+    noise_species: tuple
+    noise_variances: tuple
+    filter_species: tuple
+    omega_h_factors: tuple
+    omega_l_factors: tuple
+
+
+def _powers(base, exponents):
+    return tuple(float(base ** e) for e in exponents)
+
+
+FULL_PLAN = BeyondPlan(
+    species=SPECIES, region_species=SPECIES,
+    a_factors=_powers(2.0, [k / 3 for k in range(-6, 7)]),  # 0.25x .. 4x, 13 values, 1x among them
+    K_values=_powers(10.0, [k / 3 for k in range(6, 19)]),  # 1e2 .. 1e6, 13 values, 1e4 among them
+    amplitudes=(160.0, 170.0, 175.0, 180.0, 185.0), amplitude_t_end=200.0,
+    delay_max=0.25, window_delays=tuple(round(0.005 * k, 3) for k in range(41)),
+    noise_species=SPECIES, noise_variances=_powers(10.0, [k / 2 for k in range(-24, -5)]),  # 1e-12 .. 1e-3
+    filter_species=SPECIES, omega_h_factors=(0.0, 0.01, 0.03, 0.1, 0.3, 1.0),
+    omega_l_factors=(0.0, 0.03, 0.1, 0.3, 1.0, 3.0))
+QUICK_PLAN = BeyondPlan(
+    species=SPECIES, region_species=("hawkmoth",),
+    a_factors=_powers(2.0, [k / 1.5 for k in range(-3, 4)]), K_values=_powers(10.0, [2 * k / 3 for k in range(3, 10)]),
+    amplitudes=(160.0, 170.0, 175.0, 180.0, 185.0), amplitude_t_end=100.0,
+    delay_max=0.05, window_delays=tuple(round(0.01 * k, 3) for k in range(11)),
+    noise_species=("hawkmoth", "bumblebee"), noise_variances=_powers(10.0, range(-12, -2)),
+    filter_species=("hawkmoth",), omega_h_factors=(0.0, 0.1, 1.0), omega_l_factors=(0.0, 0.3, 3.0))
+
+
+def _plan_text(plan, quick):
+    """Which species and grids this run covered, and (quick) what the full run adds."""
+    def names(species):
+        return "all six species" if tuple(species) == tuple(SPECIES) else ", ".join(species)
+    text = (f"Coverage of this {'quick' if quick else 'full'} run: long horizon and delay margin for "
+            f"{names(plan.species)}; stability region {len(plan.a_factors)} x {len(plan.K_values)} (a x K) for "
+            f"{names(plan.region_species)}; noise tolerance for {names(plan.noise_species)} on "
+            f"{len(plan.noise_variances)} variances x 10 seeds; filters (washout, low-pass) "
+            f"{len(plan.omega_h_factors)} x {len(plan.omega_l_factors)} for {names(plan.filter_species)}.")
+    if quick:
+        full = FULL_PLAN
+        text += (f" The full run (`hoverfmu reproduce --native`) does the stability region "
+                 f"{len(full.a_factors)} x {len(full.K_values)} and every other study for all six species, "
+                 f"{len(full.noise_variances)} noise variances, delays to {full.delay_max:g} s and a "
+                 f"{len(full.omega_h_factors)} x {len(full.omega_l_factors)} filter grid.")
+    return text
+
+
+def _timed(timings, key, function, *args, **kwargs):
+    started = time.perf_counter()
+    value = function(*args, **kwargs)
+    timings[key] = time.perf_counter() - started
+    return value
+
+
+def section_beyond(report, runner, plan, quick):
+    """11. The studies of ``hoverfmu.cosim.studies.beyond``, each a figure and a table; ``results["beyond"]``."""
+    from hoverfmu.cosim.studies import beyond
+
+    native, timings, started = report.native, {}, time.perf_counter()
+    results = report.results["beyond"] = {"plan": {k: list(v) if isinstance(v, tuple) else v
+                                                   for k, v in plan.__dict__.items()}, "timing_s": timings}
+    report.add("11. Beyond the paper", "Studies the paper does not make, with the same FMUs, each grid through the "
+               "sweep engine (resumable, parallel). Definitions (`hoverfmu.cosim.studies.beyond`): a run *diverges* "
+               "when the co-simulation stops before its horizon (|z| > 1 km, a non-finite state, or a refused step); "
+               "it *settles within T* when it reaches its horizon and z stays within 2 % of its final value from T "
+               "on (stepinfo's settling time <= T); *unsettled* runs reach the horizon without settling. Nothing "
+               "here is the paper's result. " + _plan_text(plan, quick))
+    results["long_horizon"] = _timed(timings, "long_horizon", beyond.long_horizon, runner, plan.species, native)
+    results["amplitude_scan_hawkmoth"] = _timed(
+        timings, "amplitude_scan", beyond.amplitude_scan, runner, "hawkmoth", plan.amplitudes, native,
+        t_end=plan.amplitude_t_end, settle_within=plan.amplitude_t_end / 2)
+    results["stable_region"] = _timed(timings, "stable_region", beyond.stability_region, runner,
+                                      plan.region_species, plan.a_factors, plan.K_values, native)
+    _beyond_long_horizon(report, results, plan)
+    _beyond_region(report, results["stable_region"])
+    detail = _timed(timings, "delay_margin", beyond.delay_margin, runner, plan.species, native,
+                    max_delay=plan.delay_max)
+    results["delay_margin_s"] = {n: d["margin_s"] for n, d in detail.items()}
+    results["delay_margin_detail"] = detail
+    results["delay_windows"] = _timed(timings, "delay_windows", beyond.delay_windows, runner, plan.species,
+                                      plan.window_delays, native)
+    _beyond_delay(report, results)
+    noise = _timed(timings, "noise_tolerance", beyond.noise_tolerance, runner, plan.noise_species,
+                   plan.noise_variances, native=native)
+    results["noise_tolerance_var"] = {n: d["tolerance_var"] for n, d in noise.items()}
+    results["noise_detail"] = noise
+    _beyond_noise(report, noise)
+    for objective, key in (("wdot2", "wdot2_washout"), ("z2", "z2_filters")):
+        results[key] = _timed(timings, key, beyond.filter_grid, runner, plan.filter_species, objective,
+                              plan.omega_h_factors, plan.omega_l_factors, native)
+    _beyond_filters(report, results, plan)
+    timings["section 11 in all (with figures and their direct runs)"] = time.perf_counter() - started
+    report.add("11.6 Time of the studies", "Wall time of each study's grids on this run's cluster (a resumed run "
+               "counts only what it ran):", table(("study", "wall time [s]"),
+                                                  [(k, f"{v:.1f}") for k, v in timings.items()]))
+
+
+def _outcome_text(cell):
+    if cell["status"] == "diverged":
+        return f"diverged at {fmt(cell['diverged_at_s'], '.4g')} s"
+    if cell["status"] == "settled":
+        return f"settled ({fmt(cell['settling_time_s'], '.3g')} s), z = {fmt(cell['final_z'], '.4f')} m"
+    return cell["status"] + ("" if cell["final_z"] is None else f", final z = {fmt(cell['final_z'], '.4f')} m")
+
+
+def _beyond_long_horizon(report, results, plan):
+    from hoverfmu.cosim.hover.api import run
+    from hoverfmu.cosim.studies import beyond
+
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, sharex=True, figsize=(10, 5))
+    for axis, name in zip(axes.flat, plan.species):
+        result, summary = run(report.scenario(species=name, t_end=beyond.LONG_T_END, step=beyond.FINE_STEP,
+                                              record_every=40))
+        axis.plot(*_thin(result.column("time"), result.column("z")), lw=0.7, color="k")
+        axis.set_ylim(-0.3, 0.4)
+        label = beyond.outcome(summary, beyond.LONG_SETTLE_S)
+        axis.set_title(f"{name}: {label}" + (f" at {summary['failed_at_s']:.4g} s" if label == "diverged" else ""),
+                       fontsize=8)
+        axis.set_ylabel("z [m] (down)")
+    for axis in axes[-1]:
+        axis.set_xlabel("t [s]")
+    fig.tight_layout()
+    rows = []
+    for name, cell in results["long_horizon"].items():
+        p = species_parameters(name)
+        rows.append((name, f"{p['a_z2']:g}, {p['K_z2']:g}", cell["status"], fmt(cell["diverged_at_s"], ".4g"),
+                     fmt(cell["final_z"], ".4f"), fmt(cell["settling_time_s"], ".3g"),
+                     _table_cell_of_region(results.get("stable_region", {}).get(name), p)))
+    scan = [(a, _outcome_text(cell)) for a, cell in results["amplitude_scan_hawkmoth"].items()]
+    report.add(f"11.1 Table III's (a, K) over {beyond.LONG_T_END:g} s", report.figure("long_horizon.png", fig),
+               f"ES J = z^2, w0 = 0.2 m/s, {beyond.LONG_T_END:g} s at a {beyond.FINE_STEP:g} s step; settled = "
+               f"within 2 % of z({beyond.LONG_T_END:g} s) from {beyond.LONG_SETTLE_S:g} s on. The growing modes "
+               "amplify the step's error, so these runs use a step 8 times finer than the verified 2 ms (measured: "
+               "cranefly stays at z = 0.099 m over 100 s at 2 ms but diverges at 99 s at 0.5 ms and below; "
+               "`hoverfmu.cosim.studies.beyond` module docstring). The last column is the same point in the "
+               f"stability region (section 11.2, {beyond.LONG_STEP:g} s step). `results.json`: "
+               "`beyond.long_horizon`.",
+               table(("species", "a, K (Table III)", f"status over {beyond.LONG_T_END:g} s", "diverged at [s]",
+                      "final z [m]", "settling [s]", f"region cell ({beyond.LONG_STEP:g} s step)"), rows),
+               f"Hawkmoth, other dither amplitudes a (K = 1e4), {plan.amplitude_t_end:g} s at "
+               f"{beyond.FINE_STEP:g} s, settled from {plan.amplitude_t_end / 2:g} s on:",
+               table(("a [rad/s]", "outcome"), scan),
+               "Every 10 s run of the paper's figures and tables hides a divergence where one is listed above: the "
+               "loop first holds its height while tau_hat grows exponentially, then z falls through 0 and the "
+               "state blows up.")
+
+
+def _table_cell_of_region(data, p):
+    """The status of Table III's (a, K) in a species' stability region, if the grid holds it."""
+    if not data:
+        return "not in this run"
+    for i, a in enumerate(data["a"]):
+        for j, K in enumerate(data["K"]):
+            if abs(a / p["a_z2"] - 1) < 1e-9 and abs(K / p["K_z2"] - 1) < 1e-9:
+                cell = {key: data[key][i][j] for key in ("status", "diverged_at_s", "settling_time_s", "final_z")}
+                return _outcome_text(cell)
+    return "not on the grid"
+
+
+def _beyond_region(report, region):
+    from hoverfmu.cosim.studies import beyond
+
+    plt = _plt()
+    names = list(region)
+    columns = min(3, len(names))
+    rows_count = -(-len(names) // columns)
+    fig, axes = plt.subplots(rows_count, columns, figsize=(4.2 * columns, 3.4 * rows_count), squeeze=False)
+    table_rows = []
+    for axis, name in zip(axes.flat, names):
+        data = region[name]
+        _region_panel(axis, name, data)
+        table_rows.append(_region_row(name, data))
+    for axis in list(axes.flat)[len(names):]:
+        axis.set_visible(False)
+    fig.tight_layout()
+    report.add("11.2 Stability region over (a, K)", report.figure("stability_region.png", fig),
+               f"ES J = z^2, w0 = 0.2 m/s, {beyond.LONG_T_END:g} s at {beyond.LONG_STEP:g} s; a from 0.25x to 4x "
+               "Table III's value, K log-spaced. Colour: settling time of the runs that settle; x: diverged "
+               "(earlier = brighter red); o: ran 100 s without settling; star: Table III. Step check: every "
+               "boundary cell (a neighbour with another outcome) is run again at "
+               f"{beyond.CHECK_STEP:g} s; the table counts the cells whose outcome changes (the grid keeps its "
+               f"{beyond.LONG_STEP:g} s outcome). `results.json`: `beyond.stable_region[species]` with `a`, `K`, "
+               "`status[i][j]`, `settling_time_s[i][j]` (a[i], K[j]), also `final_z`, `diverged_at_s` and `check`.",
+               table(("species", "settled / runs", "diverged", "unsettled", "a that settle at K = 1e4 [rad/s]",
+                      "settling time of settled [s]", "final z of settled [m]",
+                      f"boundary cells changed at {beyond.CHECK_STEP:g} s"), table_rows))
+
+
+def _region_row(name, data):
+    statuses = [s for row in data["status"] for s in row]
+    settled = [(i, j) for i, row in enumerate(data["status"]) for j, s in enumerate(row) if s == "settled"]
+    K_table = species_parameters(name)["K_z2"]
+    j_table = min(range(len(data["K"])), key=lambda j: abs(np.log(data["K"][j] / K_table)))
+    a_ok = [data["a"][i] for i in range(len(data["a"])) if data["status"][i][j_table] == "settled"]
+    times = [data["settling_time_s"][i][j] for i, j in settled]
+    heights = [data["final_z"][i][j] for i, j in settled]
+    check = data.get("check")
+    return (name, f"{len(settled)} / {len(statuses)}", statuses.count("diverged"), statuses.count("unsettled"),
+            f"{fmt(min(a_ok), '.4g')} - {fmt(max(a_ok), '.4g')}" if a_ok else "none",
+            _span(times, ".3g"), _span(heights, ".3f"),
+            f"{check['changed']} of {len(check['cells'])}" if check else "not checked")
+
+
+def _region_panel(axis, name, data):
+    a, K = np.array(data["a"]), np.array(data["K"])
+    times = np.array([[np.nan if v is None else v for v in row] for row in data["settling_time_s"]])
+    image = axis.pcolormesh(np.arange(len(K) + 1), np.arange(len(a) + 1), times, cmap="viridis", shading="flat")
+    axis.figure.colorbar(image, ax=axis, label="settling [s]")
+    for i in range(len(a)):
+        for j in range(len(K)):
+            status = data["status"][i][j]
+            if status == "diverged":
+                when = data["diverged_at_s"][i][j] or 0.0
+                axis.plot(j + 0.5, i + 0.5, "x", color=(min(1.0, 0.4 + when / 100.0), 0, 0), ms=5)
+            elif status in ("unsettled", "failed"):
+                axis.plot(j + 0.5, i + 0.5, "o", mfc="none", color="0.3", ms=4)
+    p = species_parameters(name)
+    i0 = int(np.argmin(np.abs(np.log(a / p["a_z2"]))))
+    j0 = int(np.argmin(np.abs(np.log(K / p["K_z2"]))))
+    axis.plot(j0 + 0.5, i0 + 0.5, "*", color="w", mec="k", ms=11)
+    axis.set_xticks(np.arange(len(K))[::3] + 0.5, [f"{k:.0e}" for k in K[::3]], fontsize=6)
+    axis.set_yticks(np.arange(len(a))[::2] + 0.5, [f"{v:.0f}" for v in a[::2]], fontsize=6)
+    axis.set_xlabel("K")
+    axis.set_ylabel("a [rad/s]")
+    axis.set_title(name, fontsize=9)
+
+
+def _beyond_delay(report, results):
+    from hoverfmu.cosim.studies import beyond
+
+    plt = _plt()
+    windows, detail = results["delay_windows"], results["delay_margin_detail"]
+    fig, axis = plt.subplots(figsize=(8, 4))
+    rows = []
+    for k, (name, data) in enumerate(windows.items()):
+        colour = f"C{k}"
+        d = np.array(data["delay_s"])
+        times = np.array([np.nan if v is None else v for v in data["settling_time_s"]])
+        axis.plot(d, times, ".-", color=colour, lw=0.6, ms=3, label=name)
+        bad = [i for i, s in enumerate(data["status"]) if s != "settled"]
+        axis.plot(d[bad], np.full(len(bad), beyond.SHORT_SETTLE_S + 0.6 + 0.35 * k), "x", color=colour, ms=4)
+        margin = detail[name]["margin_s"]
+        if margin is not None and detail[name]["first_failure_s"] is not None:
+            axis.axvline(margin, color=colour, ls=":", lw=0.8)
+        period = 1.0 / species_parameters(name)["f"]
+        first = detail[name]["first_failure_s"]
+        beyond_margin = [float(x) for x, s in zip(d, data["status"]) if s == "settled" and first is not None
+                         and x > first]
+        check = detail[name].get("check") or {}
+        rows.append((name, fmt(margin, ".3f"), f"{fmt(first, '.3f')} ({detail[name]['first_failure']})" if first
+                     is not None else f"none up to {detail[name]['searched_to_s']:g} s",
+                     f"{check.get('margin')} / {check.get('first_failure') or '-'}", f"{1e3 * period:.1f}",
+                     fmt(margin / period if margin is not None and first is not None else None, ".2f"),
+                     (", ".join(f"{x:g}" for x in beyond_margin[:8]) + (" ..." if len(beyond_margin) > 8 else ""))
+                     or "-"))
+    axis.set_xlabel("feedback delay on z [s]")
+    axis.set_ylabel("2 % settling time [s]")
+    axis.set_ylim(0, beyond.SHORT_SETTLE_S + 3)
+    axis.legend(fontsize=7, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.14))
+    axis.set_title("dots: settling time; x above 10 s: did not settle (diverged or unsettled); dotted: margin",
+                   fontsize=8)
+    fig.tight_layout()
+    report.add("11.3 Delay margin", report.figure("delay_margin.png", fig),
+               f"ES J = z^2, w0 = 0.2 m/s, delay on the measured z (linear interpolation between communication "
+               f"points), {beyond.SHORT_T_END:g} s runs at a {beyond.DELAY_STEP:g} s step (at 2 ms a 4 ms delay "
+               f"wrongly fails for dragonfly), settled within {beyond.SHORT_SETTLE_S:g} s. Margin: a grid search at 1 ms (not bisection, because the settling "
+               "delays are not an interval): the largest delay d with every 1 ms delay in [0, d] settling; the "
+               "first destabilising delay lies in (d, d + 1 ms]. The windows scan (figure, last column) shows "
+               "delays beyond the first failure that settle again; for hawkmoth they recur about once per flapping "
+               "period: a delay shifts the phase of z's ripple against the demodulation. `results.json`: "
+               "`beyond.delay_margin_s`, `beyond.delay_margin_detail`, `beyond.delay_windows`.",
+               table(("species", "margin [s]", "first failure [s]",
+                      f"at {beyond.FINE_STEP:g} s: margin / first failure", "flapping period [ms]", "margin / period",
+                      "settling again at [s] (windows scan)"), rows))
+
+
+def _beyond_noise(report, noise):
+    plt = _plt()
+    fig, axis = plt.subplots(figsize=(7, 3.8))
+    rows = []
+    for name, data in noise.items():
+        refined = data.get("refined", {"variances": [], "settled": []})
+        points = sorted([*zip(data["variances"], data["settled"]), *zip(refined["variances"], refined["settled"])])
+        axis.semilogx([v for v, _ in points], [c / len(data["seeds"]) for _, c in points], ".-", lw=0.8,
+                      label=name)
+        tolerance = data["tolerance_var"]
+        rows.append((name, fmt(tolerance, ".3g"), fmt(np.sqrt(tolerance) if tolerance else None, ".3g"),
+                     fmt(data["first_failure_var"], ".3g"), fmt(data["bounded_var"], ".3g"),
+                     " ".join(f"{c}" for c in data["settled"]), " ".join(f"{c}" for c in data["bounded"])))
+    axis.axhline(0.9, color="k", ls=":", lw=0.8)
+    axis.set_xlabel("noise variance on z [m^2]")
+    axis.set_ylabel("fraction of seeds settled")
+    axis.legend(fontsize=7)
+    fig.tight_layout()
+    first = next(iter(noise.values()))
+    report.add("11.4 Noise tolerance", report.figure("noise_tolerance.png", fig),
+               "ES J = z^2, w0 = 0.2 m/s, 20 s runs at the default 2 ms step, settled within 10 s. Noise: one "
+               "independent N(0, v) draw per communication step (2 ms), held over the step, added to the measured z "
+               f"(seeds {first['seeds'][0]}-{first['seeds'][-1]}). Tolerance: the largest variance with which at "
+               f"least {first['required']} of {len(first['seeds'])} seeds settle, with every smaller grid variance "
+               "passing too; then three geometric steps between it and the first failing variance refine it. "
+               f"Grid: {', '.join(f'{v:.3g}' for v in first['variances'])} m^2. "
+               "`results.json`: `beyond.noise_tolerance_var`, `beyond.noise_detail`. Where Table III's point is "
+               "unstable in the long run (section 11.1), tiny noise seeds the growing mode and the tolerance over "
+               "20 s is far below what the 10 s runs of section 7 suggest.",
+               table(("species", "tolerated variance [m^2]", "its std [m]", "first failing variance [m^2]",
+                      "no divergence in 20 s for 9/10 up to [m^2]", "seeds settled per grid variance (low to high)",
+                      "seeds not diverged per grid variance"), rows))
+
+
+def _beyond_filters(report, results, plan):
+    from hoverfmu.cosim.studies import beyond, stability
+
+    plt = _plt()
+    grids = {"wdot2": results["wdot2_washout"], "z2": results["z2_filters"]}
+    fig, axes = plt.subplots(len(plan.filter_species), 2, figsize=(8, 2.8 * len(plan.filter_species)), squeeze=False)
+    for column, (objective, found) in enumerate(grids.items()):
+        for axis, name in zip(axes[:, column], plan.filter_species):
+            _filter_panel(axis, found[name]["grid"], plan, f"{name}, J = {'wdot^2' if objective == 'wdot2' else 'z^2'}")
+    fig.tight_layout()
+    rows = []
+    for name in plan.filter_species:
+        w, z2 = grids["wdot2"][name], grids["z2"][name]
+        survived = max(w["grid"], key=lambda g: g["diverged_at_s"] if g["diverged_at_s"] is not None else np.inf)
+        at = w["eigenvalues_at"]
+        rows.append((name, "yes" if w["stable"] else "no", fmt(w["omega_h"], ".4g"), fmt(w["omega_l"], ".4g"),
+                     f"{max(e[0] for e in w['eigenvalues']):+.4g} at omega_h = {at['omega_h']:.4g}, "
+                     f"omega_l = {at['omega_l']:.4g}",
+                     _outcome_text(survived) + f" (omega_h = {survived['omega_h']:.4g}, "
+                     f"omega_l = {survived['omega_l']:.4g})",
+                     f"{sum(_hovers(g) for g in z2['grid'])} / {len(z2['grid'])}",
+                     " / ".join(f"{f['check']['changed']} of {f['check']['checked']}" if f.get("check") else "-"
+                                for f in (w, z2))))
+    omega = 2 * np.pi * species_parameters("hawkmoth")["f"]
+    example = stability.es_eigenvalues("hawkmoth", "z2", omega_h=0.1 * omega, omega_l=omega)
+    report.add("11.5 Washout and low-pass: J = wdot^2 and J = z^2", report.figure("filters.png", fig),
+               f"The classical ES structure (washout eta' = omega_h (J - eta), low-pass xi' = omega_l ((J - eta) a "
+               "Omega cos(Omega t) - xi), tau_hat' = K xi), at Table III's a and K, phase 0, over "
+               f"{beyond.LONG_T_END:g} s; omega_h = Omega x {list(plan.omega_h_factors)}, omega_l = Omega x "
+               f"{list(plan.omega_l_factors)} (0 = off), Omega = 2 pi f, {beyond.LONG_STEP:g} s step; every cell "
+               f"that settles or borders another outcome is run again at {beyond.CHECK_STEP:g} s, and a cell "
+               "*hovers* when it settles at both steps. Colour: how long each run lasted "
+               "(log scale); a white dot marks a cell that hovers, a grey one a cell that settles at one step "
+               "only; the number in each cell is the largest real "
+               "part of the averaged system's eigenvalues [1/s]. Beside each run the averaged system with the "
+               "filter states (`hoverfmu.cosim.studies.stability.es_eigenvalues`, linearised at the paper's point "
+               "with the filter states where their averaged rates vanish). `results.json`: "
+               "`beyond.wdot2_washout[species]` = {stable, omega_h, omega_l, eigenvalues ([re, im], 1/s), "
+               "eigenvalues_at, grid} and `beyond.z2_filters` (same layout).",
+               table(("species", "J = wdot^2 hovers?", "omega_h [rad/s]", "omega_l [rad/s]",
+                      "largest Re(averaged eigenvalue) [1/s], least over the grid", "longest-lasting J = wdot^2 run",
+                      "J = z^2 runs that hover", "cells re-run at the check step: changed (wdot^2 / z^2)"), rows),
+               _filters_reading(grids, example))
+
+
+def _hovers(cell):
+    """A filter-grid cell settles at the grid's step and, where re-run, at the check step."""
+    return cell["status"] == "settled" and cell.get("check_status", "settled") == "settled"
+
+
+def _filters_reading(grids, example):
+    """What the filter grids and their averaged eigenvalues show, from the data."""
+    wdot2 = [g for found in grids["wdot2"].values() for g in found["grid"]]
+    z2 = [g for found in grids["z2"].values() for g in found["grid"]]
+    positive = all(g["max_real_eigenvalue"] > 0 for g in wdot2)
+    counts = {label: sum(g["status"] == label for g in wdot2) for label in ("settled", "unsettled", "diverged")}
+    counts["settled"] = sum(_hovers(g) for g in wdot2)
+    latest = max((g["diverged_at_s"] for g in wdot2 if g["diverged_at_s"] is not None), default=None)
+    text = ("What the averaged eigenvalues say: for J = wdot^2 "
+            + ("every grid point keeps a positive eigenvalue" if positive else
+               "some grid points have no positive eigenvalue")
+            + f"; in simulation {counts['settled']} of {len(wdot2)} J = wdot^2 cells hover; at the grid's step "
+            f"{counts['diverged']} "
+            + (f"diverge (the last at t = {latest:.3g} s)" if latest is not None else "diverge")
+            + f" and {counts['unsettled']} run the whole horizon without settling (they drift)."
+            + " For J = z^2 the second-order average has tau_hat' = 0 identically: its eigenvalues are the plant's "
+            "fast pair, -omega_h, -omega_l and zeros (hawkmoth, omega_h = 0.1 Omega, omega_l = Omega: "
+            + ", ".join(f"{v:.4g}" for v in sorted(np.real(example))) + " 1/s), so it cannot tell whether the "
+            "loop hovers, and a demodulation phase other than 0 or pi is not covered (`stability` module "
+            "docstring). The simulations answer: ")
+    for label, cells in (("without washout", [g for g in z2 if g["omega_h"] == 0.0]),
+                         ("with a washout", [g for g in z2 if g["omega_h"] > 0.0])):
+        text += (f"{label} {sum(_hovers(g) for g in cells)} of {len(cells)} J = z^2 cells hover"
+                 + ("; " if label == "without washout" else ". "))
+    return text + ("Our reading: natural ES holds z through the mean of J (the K J a sin(Omega t) part of tau_hat "
+                   "modulates the flapping amplitude), and a washout removes that mean.")
+
+
+def _filter_panel(axis, grid, plan, title):
+    from hoverfmu.cosim.studies import beyond
+
+    lasted = np.array([[np.nan] * len(plan.omega_l_factors) for _ in plan.omega_h_factors])
+    for k, cell in enumerate(grid):
+        i, j = divmod(k, len(plan.omega_l_factors))
+        lasted[i, j] = cell["diverged_at_s"] if cell["diverged_at_s"] is not None else beyond.LONG_T_END
+        if cell["status"] == "settled" or cell.get("check_status") == "settled":
+            axis.plot(j + 0.5, i + 0.5, "o", color="w" if _hovers(cell) else "0.6", mec="k", ms=5)
+        axis.text(j + 0.5, i + 0.5, f"{cell['max_real_eigenvalue']:.0f}", fontsize=5, ha="center", va="top",
+                  color="k" if lasted[i, j] > 1.0 else "w")
+    import matplotlib.colors as colors
+
+    image = axis.pcolormesh(lasted, norm=colors.LogNorm(vmin=0.01, vmax=100.0), cmap="magma", shading="flat")
+    axis.figure.colorbar(image, ax=axis, label="lasted [s]")
+    axis.set_xticks(np.arange(len(plan.omega_l_factors)) + 0.5, [f"{f:g}" for f in plan.omega_l_factors], fontsize=6)
+    axis.set_yticks(np.arange(len(plan.omega_h_factors)) + 0.5, [f"{f:g}" for f in plan.omega_h_factors], fontsize=6)
+    axis.set_xlabel("omega_l / Omega")
+    axis.set_ylabel("omega_h / Omega")
+    axis.set_title(title, fontsize=8)
+
+
 # --- the whole report ------------------------------------------------------------
 
+def _machine():
+    import os
+    import platform
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count()
+    return f"{platform.system()} {platform.machine()}, {cores} cores, Python {platform.python_version()}"
+
+
 def _markdown(report, elapsed, quick, budget):
+    from datetime import datetime, timezone
+
+    command = f"hoverfmu reproduce{' --quick' if quick else ''}{' --native' if report.native else ''}"
+    kind = "native (C)" if report.native else "pythonfmu"
     lines = ["# hoverfmu: the paper's results, reproduced", "",
-             f"Generated by `hoverfmu reproduce{' --quick' if quick else ''}` in {elapsed / 60:.1f} min. "
-             f"Optimiser budget: {budget}. Every table shows the paper's value beside ours; every figure is ours.", ""]
+             f"Generated by `{command}` on {datetime.now(timezone.utc):%Y-%m-%d} in {elapsed / 60:.1f} min "
+             f"({_machine()}), every co-simulation with the {kind} FMUs. Optimiser budget: {budget}. Every table "
+             "shows the paper's value beside ours; every figure is ours; sections 5b and 11 are ours alone.", ""]
     for title, paragraphs in report.sections:
         lines += [f"## {title}", ""]
         for paragraph in paragraphs:
@@ -487,21 +1067,25 @@ def _html(markdown_text):
            f"<style>{style}</style></head><body>\n{body}\n</body></html>\n"
 
 
-def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="none"):
+def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="none", native=False):
     """Regenerate every table and figure into ``out``; return the results dict.
 
-    ``runner(scenarios) -> summaries`` evaluates the grids (the sweep engine
-    on Dask in the CLI); ``tuner(species, w0) -> (kp, ki, kd)`` is the GA
-    replacement (differential evolution), ``budget`` a sentence saying how
-    much it was allowed.
+    ``runner(scenarios, name) -> summaries`` evaluates the grids (``name``
+    labels each; :func:`dask_runner`: the sweep engine on Dask, resumable);
+    ``tuner(species, w0) -> (kp, ki, kd)`` is the GA replacement (differential
+    evolution), ``budget`` a sentence saying how much it was allowed.
+    ``native``: every co-simulation of the report, the runner's and the direct
+    ones, with the native FMUs (the runner and the tuner must have them).
+    Sections are added in the order they are shown.
     """
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    report = Report(out)
+    report = Report(out, native=native)
     section_species(report)
     section_trajectories(report, quick)
     section_open_loop(report)
+    section_amplitude(report)
     section_es_vs_pid(report, runner)
     if tuner is not None:
         section_ga_pid(report, runner, tuner, budget)
@@ -509,15 +1093,16 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
     section_smoothing(report)
     section_eigenvalues(report)
     section_wdot2(report, runner)
-    report.sections.sort(key=lambda item: float(item[0].split(".")[0].split("b")[0]))
+    section_beyond(report, runner, QUICK_PLAN if quick else FULL_PLAN, quick)
     elapsed = time.perf_counter() - started
+    report.results["elapsed_s"] = elapsed
+    report.results["quick"] = quick
+    report.results["native"] = native
     text = _markdown(report, elapsed, quick, budget)
     with atomic_path(out / "report.md") as tmp:
         tmp.write_text(text)
     with atomic_path(out / "report.html") as tmp:
         tmp.write_text(_html(text))
-    report.results["elapsed_s"] = elapsed
-    report.results["quick"] = quick
     write_json(out / "results.json", json.loads(json.dumps(report.results, default=float)))
     return report.results
 
@@ -525,7 +1110,7 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
 # --- running on Dask --------------------------------------------------------------
 
 QUICK_BUDGET = dict(popsize=3, maxiter=2, step=5e-4)
-FULL_BUDGET = dict(popsize=5, maxiter=10, step=5e-4)  # about 20 min on 2 cores
+FULL_BUDGET = dict(popsize=5, maxiter=10, step=5e-4)
 
 
 def budget_text(budget):
@@ -534,31 +1119,33 @@ def budget_text(budget):
             f"seed 0, 10 s runs at {step}")
 
 
-def dask_runner(client, fmu_hash, store):
-    """A runner that evaluates each grid as a sweep (resumable store under ``store``) on Dask."""
-    from hoverfmu.cosim.studies.sweep import Sweep, execute_sweep, run_id
+def dask_runner(client, fmu_hash, store, progress=True):
+    """A runner that evaluates each grid through the sweep engine on Dask, into a resumable store.
 
-    calls = [0]
+    The grid named ``name`` goes to ``store/<fmu_hash>/<name>``: a rerun
+    with the same FMUs skips its finished runs; other FMUs get folders of
+    their own.
+    """
+    from hoverfmu.cosim.studies.sweep import execute_runs, run_id
 
-    def runner(scenarios):
+    def runner(scenarios, name):
         ids = [run_id(s) for s in scenarios]
-        unique = tuple(dict(zip(ids, scenarios)).items())
-        calls[0] += 1
-        sweep = Sweep(path=f"hoverfmu reproduce, grid {calls[0]}", base={}, grid={},
-                      grid_points=len(scenarios), runs=unique)
-        report = execute_sweep(sweep, Path(store) / f"grid-{calls[0]}", client, fmu_hash, progress=True)
+        runs = tuple(dict(zip(ids, scenarios)).items())
+        manifest = {"made_by": "hoverfmu reproduce", "grid": name, "runs": len(runs)}
+        report = execute_runs(runs, Path(store) / fmu_hash / name, client, fmu_hash, manifest, progress=progress)
         records = {r["id"]: r for r in report.records}
-        return [{**records[i]["summary"], "status": records[i]["status"], "message": records[i]["message"]}
-                for i in ids]
+        return [{**records[i]["summary"], "status": records[i]["status"], "message": records[i]["message"],
+                 "failed_at_s": records[i].get("failed_at_s")} for i in ids]
     return runner
 
 
-def dask_tuner(client, fmu_hash, budget):
-    """A tuner running :func:`hoverfmu.cosim.studies.tuning.tune_pid` with ``budget`` on the same cluster."""
+def dask_tuner(client, fmu_hash, budget, native=False):
+    """A tuner running :func:`hoverfmu.cosim.studies.tuning.tune_pid` with ``budget`` on the same cluster
+    (``native``: with the native FMUs, which must be among those shipped)."""
     from hoverfmu.cosim.studies.tuning import tune_pid
 
     def tuner(species, w0):
         result = tune_pid(client, fmu_hash, species, w0, budget["popsize"], budget["maxiter"], 0, 10.0,
-                          budget["step"], progress=True)
+                          budget["step"], progress=True, native=native)
         return result.gains
     return tuner

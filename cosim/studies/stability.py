@@ -12,6 +12,28 @@ the Jacobian are reported.
 * ES (states z, phi, w, phi_dot, tau_hat): Z = (w, phi_dot, w', -kd3*w*phi_dot
   - kd2*|phi_dot|*phi_dot + tau_hat, 0), Y = (0, 0, 0, a, K*J*a), J = z^2 or
   w'^2, linearised at x = (0, 0, 0, 0, 0.1).
+* ES with the controller's filters (``physics.es_rates``), phase 0:
+
+  - washout omega_h > 0 adds the state eta: Z_eta = omega_h*(J - eta), Y_eta = 0,
+    and J - eta replaces J in Y;
+  - low-pass omega_l > 0 adds the state xi: Z_xi = -omega_l*xi,
+    Y_xi = omega_l*(J - eta)*a, and tau_hat' = K*xi moves from Y into Z
+    (Z_tau_hat = K*xi, Y_tau_hat = 0).
+
+  Linearised at the same plant point and tau_hat = 0.1, with each filter
+  state where its own averaged rate vanishes there (eta the averaged J, xi
+  the averaged demodulated gradient).  Each filter brings its eigenvalue near
+  -omega_h or -omega_l.  A phase that is a multiple of pi is the same loop
+  with K*cos(phase); any other phase is **not covered**: the demodulation
+  cos(Omega*t + phase) then has a sin(Omega*t) part, the loop has two
+  oscillating vector fields, and its second-order average gains bracket
+  terms between them that :func:`averaged_field` does not compute.
+
+  For J = z^2 the second-order average has tau_hat' = 0 identically (and
+  xi' = -omega_l*xi): z reaches Y only through two integrations, beyond the
+  second-order bracket, so this average carries no gradient information; its
+  eigenvalues are those of the plant's fast modes and of the filters, and
+  they cannot say whether the loop hovers.  Only the simulation can.
 * Open loop (z, phi, w, phi_dot): Y = (0, 0, 0, sqrt(2 g / kL)) (the trim
   flapping-rate amplitude), linearised at 0.
 * PID (the paper's design path, reference-notes section 2): the average with
@@ -24,7 +46,7 @@ the Jacobian are reported.
 """
 
 from functools import lru_cache
-from math import pi
+from math import cos, pi, sin
 
 import numpy as np
 import sympy as sp
@@ -39,6 +61,8 @@ HAWKMOTH_CODE_U_TRIM = 0.004242
 """N*m; the trim amplitude in the authors' PID design script (reference-notes section 2)."""
 
 z, phi, w, phi_dot, tau_hat, U = sp.symbols("z phi w phi_dot tau_hat U", real=True)
+eta, xi = sp.symbols("eta xi", real=True)
+_a, _K, _omega_h, _omega_l = sp.symbols("a K omega_h omega_l", real=True)
 
 
 def lie_bracket(A, B, X):
@@ -74,17 +98,94 @@ def dominant_pair(eigenvalues, tolerance=1e-9):
     return [complex(e) if abs(complex(e).imag) > tolerance else float(np.real(e)) for e in ordered[:2]]
 
 
-def es_eigenvalues(species, objective):
-    """All eigenvalues of the averaged ES loop at (0, 0, 0, 0, 0.1), 1/s."""
+def demodulation_sign(phase):
+    """cos(phase) for a phase that is a multiple of pi (rad); NotImplementedError for any other.
+
+    cos(Omega*t + k*pi) = (-1)^k cos(Omega*t): such a phase is the loop with K*(-1)^k.
+    """
+    if abs(sin(phase)) > 1e-12:
+        raise NotImplementedError(f"the averaged ES system covers a demodulation phase of 0 or pi, not {phase!r} rad: "
+                                  "any other phase adds a sin(Omega*t) vector field and brackets between the two")
+    return 1.0 if cos(phase) > 0 else -1.0
+
+
+def es_vector_fields(species, objective, washout=False, low_pass=False):
+    """(states, Z, Y) of the ES loop x' = Z(x) + Y(x)*Omega*cos(Omega*t), symbolic in a, K, omega_h, omega_l.
+
+    ``states`` are the sympy symbols (z, phi, w, phi_dot, tau_hat[, eta][, xi]);
+    Z and Y are column matrices (module docstring for the equations).
+    """
     p = species_parameters(species)
-    X = sp.Matrix([z, phi, w, phi_dot, tau_hat])
     w_dot, phi_ddot = _plant_field(p)
-    Z = sp.Matrix([w, phi_dot, w_dot, phi_ddot + tau_hat, 0])
-    a, K = p[f"a_{objective}"], p[f"K_{objective}"]
     J = z**2 if objective == "z2" else w_dot**2
-    Y = sp.Matrix([0, 0, 0, a, K * J * a])
-    point = {z: 0, phi: 0, w: 0, phi_dot: 0, tau_hat: ES_POINT_TAU_HAT}
-    return _eigenvalues(averaged_field(Z, Y, X), X, point)
+    demodulated = J - eta if washout else J
+    states = [z, phi, w, phi_dot, tau_hat]
+    Z = [w, phi_dot, w_dot, phi_ddot + tau_hat, 0]
+    Y = [0, 0, 0, _a, _K * demodulated * _a]
+    if washout:
+        states.append(eta)
+        Z.append(_omega_h * (J - eta))
+        Y.append(0)
+    if low_pass:
+        states.append(xi)
+        Z.append(-_omega_l * xi)
+        Y.append(_omega_l * demodulated * _a)
+        Z[4], Y[4] = _K * xi, 0
+    return tuple(states), sp.Matrix(Z), sp.Matrix(Y)
+
+
+@lru_cache(maxsize=None)
+def es_averaged_model(species, objective, washout=False, low_pass=False):
+    """The averaged ES loop, symbolic in (a, K, omega_h, omega_l): (states, field(x, p), jacobian(x, p)).
+
+    ``field`` and ``jacobian`` are numpy functions of the state list (in the
+    order of ``states``, :func:`es_vector_fields`) and the parameter list
+    [a (rad/s), K, omega_h (rad/s), omega_l (rad/s)].
+    """
+    states, Z, Y = es_vector_fields(species, objective, washout, low_pass)
+    X = sp.Matrix(states)
+    field = averaged_field(Z, Y, X)
+    arguments = (list(states), [_a, _K, _omega_h, _omega_l])
+    return states, sp.lambdify(arguments, list(field), "numpy"), sp.lambdify(arguments, field.jacobian(X), "numpy")
+
+
+def es_point(species, objective, a=None, K=None, omega_h=0.0, omega_l=0.0, phase=0.0):
+    """The linearisation point of :func:`es_eigenvalues`: the paper's (0, 0, 0, 0, 0.1), filter states
+    where their averaged rates vanish.  A list in the order of the model's states.
+
+    The averaged rates of eta and xi are affine in the filter states, so one
+    Newton step from eta = xi = 0 solves them exactly.
+    """
+    states, field, jacobian = es_averaged_model(species, objective, omega_h > 0.0, omega_l > 0.0)
+    parameters = _es_parameters(species, objective, a, K, omega_h, omega_l, phase)
+    plant = [0.0, 0.0, 0.0, 0.0, ES_POINT_TAU_HAT]
+    filters = slice(len(plant), len(states))
+    if len(states) == len(plant):
+        return plant
+    start = plant + [0.0] * (len(states) - len(plant))
+    rates = np.array(field(start, parameters), dtype=float)[filters]
+    slopes = np.array(jacobian(start, parameters), dtype=float)[filters, filters]
+    return plant + [float(v) for v in np.linalg.solve(slopes, -rates)]
+
+
+def _es_parameters(species, objective, a, K, omega_h, omega_l, phase):
+    p = species_parameters(species)
+    a = p[f"a_{objective}"] if a is None else a
+    K = p[f"K_{objective}"] if K is None else K
+    return [float(a), float(K) * demodulation_sign(phase), float(omega_h), float(omega_l)]
+
+
+def es_eigenvalues(species, objective, a=None, K=None, omega_h=0.0, omega_l=0.0, phase=0.0):
+    """All eigenvalues (1/s) of the averaged ES loop at :func:`es_point`.
+
+    ``a`` (rad/s) and ``K`` default to Table III's for the objective ("z2" or
+    "wdot2"); ``omega_h``, ``omega_l`` (rad/s, 0 = off) add the washout and
+    low-pass states; ``phase`` (rad) must be a multiple of pi (module docstring).
+    """
+    _, _, jacobian = es_averaged_model(species, objective, omega_h > 0.0, omega_l > 0.0)
+    parameters = _es_parameters(species, objective, a, K, omega_h, omega_l, phase)
+    point = es_point(species, objective, a, K, omega_h, omega_l, phase)
+    return np.linalg.eigvals(np.array(jacobian(point, parameters), dtype=float))
 
 
 def open_loop_eigenvalues(species):

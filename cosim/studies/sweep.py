@@ -10,8 +10,9 @@ floats, params sorted), so duplicate grid points collapse into one run and a
 rerun recognises what is finished.  The store under the output folder:
 
 ``runs/<id>.json``
-    one finished run (inputs, summary metrics, status, message, times), written
-    to a temporary file and renamed into place: it exists whole or not at all.
+    one finished run (inputs, summary metrics, status, message, the time a diverged
+    run stopped, times), written to a temporary file and renamed into place: it
+    exists whole or not at all.
     These files are the record.
 ``traces/<id>.csv``
     the run's trace, with ``keep_traces`` (written before its run file).
@@ -179,7 +180,7 @@ def run_id(scenario):
 def failed_summary(message):
     """The summary of a run that raised: no metrics, status 'failed' and the one-line message."""
     summary = {name: None for name in METRIC_COLUMNS}
-    summary.update(status="failed", message=" ".join(str(message).split()))
+    summary.update(failed_at_s=None, status="failed", message=" ".join(str(message).split()))
     return summary
 
 
@@ -296,7 +297,7 @@ class ResultStore:
             write_trace(self.out / trace_name, *outcome["trace"])
         summary = outcome["summary"]
         record = {"id": identity, "status": summary["status"], "message": summary.get("message") or "",
-                  "scenario": canonical(scenario),
+                  "failed_at_s": summary.get("failed_at_s"), "scenario": canonical(scenario),
                   "summary": {name: summary.get(name) for name in METRIC_COLUMNS},
                   "task_time_s": outcome.get("task_time_s"), "worker": outcome.get("worker"),
                   "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -322,14 +323,14 @@ class ResultStore:
             return
         records = self.ordered(order)
         params = sorted({name for r in records for name in r["scenario"]["params"]})
-        columns = (["id", "status", "message", *INPUT_COLUMNS, *(f"params.{p}" for p in params),
+        columns = (["id", "status", "message", "failed_at_s", *INPUT_COLUMNS, *(f"params.{p}" for p in params),
                     *METRIC_COLUMNS, "task_time_s", "worker", "finished_at", "trace"])
         with atomic_path(self.out / "results.csv") as tmp, open(tmp, "w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(columns)
             for r in records:
-                row = {**{k: r[k] for k in ("id", "status", "message", "task_time_s", "worker", "finished_at",
-                                            "trace")},
+                row = {**{k: r.get(k) for k in ("id", "status", "message", "failed_at_s", "task_time_s", "worker",
+                                                "finished_at", "trace")},  # .get: runs of older versions
                        **{k: r["scenario"].get(k) for k in INPUT_COLUMNS},  # .get: runs of older versions
                        **{f"params.{k}": v for k, v in r["scenario"]["params"].items()}, **r["summary"]}
                 writer.writerow(["" if row.get(c) is None else row[c] for c in columns])
@@ -365,6 +366,11 @@ def manifest_of(sweep):
             "runs": len(sweep.runs)}
 
 
+def unique_runs(scenarios):
+    """((id, Scenario), ...) of ``scenarios`` in their order, each run once (duplicates share an id)."""
+    return tuple(dict((run_id(s), s) for s in scenarios).items())
+
+
 def execute_sweep(sweep, out, client, fmu_hash, keep_traces=False, progress=False, task=run_task):
     """Run the unfinished runs of ``sweep`` on ``client`` into the store at ``out``.
 
@@ -376,16 +382,28 @@ def execute_sweep(sweep, out, client, fmu_hash, keep_traces=False, progress=Fals
     instrumentation).  Ctrl-C cancels the outstanding tasks and keeps every
     finished run.
     """
+    return execute_runs(sweep.runs, out, client, fmu_hash, manifest_of(sweep), keep_traces, progress, task)
+
+
+def execute_runs(runs, out, client, fmu_hash, manifest, keep_traces=False, progress=False, task=run_task):
+    """Run the unfinished ones of ``runs`` ((id, Scenario) pairs, e.g. :func:`unique_runs`) into the store at ``out``.
+
+    The engine under :func:`execute_sweep`, for callers whose runs come from
+    code rather than a sweep file (``hoverfmu reproduce``).  ``manifest`` is
+    what ``sweep.json`` records about them besides the FMU hash (a dict).
+    Same store, resumption and failure handling as :func:`execute_sweep`; the
+    returned report's records are in the order of ``runs``.
+    """
     started = time.perf_counter()
     store = ResultStore(out)
-    store.open(fmu_hash, manifest_of(sweep))
-    order = [identity for identity, _ in sweep.runs]
+    store.open(fmu_hash, manifest)
+    order = [identity for identity, _ in runs]
     try:
-        pending = [(i, s) for i, s in sweep.runs if i not in store.records]
-        skipped = len(sweep.runs) - len(pending)
+        pending = [(i, s) for i, s in runs if i not in store.records]
+        skipped = len(runs) - len(pending)
         store.write_table(order, force=True)
         _run_pending(client, store, pending, order, fmu_hash, keep_traces, task,
-                     _progress_bar(len(sweep.runs), skipped, progress))
+                     _progress_bar(len(runs), skipped, progress))
     finally:
         store.write_table(order, force=True)
         store.close()
@@ -393,7 +411,7 @@ def execute_sweep(sweep, out, client, fmu_hash, keep_traces=False, progress=Fals
     counts = {}
     for record in records:
         counts[record["status"]] = counts.get(record["status"], 0) + 1
-    return SweepReport(len(sweep.runs), skipped, len(pending), counts, time.perf_counter() - started, records)
+    return SweepReport(len(runs), skipped, len(pending), counts, time.perf_counter() - started, records)
 
 
 def _run_pending(client, store, pending, order, fmu_hash, keep_traces, task, bar):

@@ -61,6 +61,11 @@ def _catalog():
                                          "hawkmoth PID, hand-tuned gains (paper section III.C), 20 s")
     cases["hawkmoth_pid_ga_w0_0.2"] = (Scenario(controller="pid", pid_gains="ga", t_end=20.0),
                                        "hawkmoth PID, the paper's GA-optimal gains (tab:PID_gains), 20 s")
+    filters = {"controller.omega_h": 1.0, "controller.omega_l": 200.0, "controller.phase": 0.3}
+    cases["hawkmoth_es_z2_w0_0.2_filters"] = (
+        Scenario(params=filters),
+        "hawkmoth ES J=z^2, w0 = 0.2 m/s, washout omega_h = 1 rad/s, low-pass omega_l = 200 rad/s, "
+        "demodulation phase 0.3 rad, 10 s (it does not hover: z drifts down)")
     cases["hawkmoth_open_loop_trim"] = (
         Scenario(controller="open-loop"),
         "hawkmoth open loop at the trim amplitude: the plant alone, input tau_cos = sqrt(2 g/kL)*2 pi f, 10 s")
