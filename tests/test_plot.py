@@ -190,7 +190,6 @@ BAD = {
     "y that does not vary": (dict(x="w0", y="t_end"), "option t_end does not vary"),
     "x equal to y": (dict(x="w0", y="w0"), "--x and --y are both w0"),
     "unknown metric": (dict(x="w0", metric="lift"), "unknown metric 'lift'; choose from final_z"),
-    "metric the store lacks": (dict(x="w0", metric="failed_at_s"), "no run in this store records failed_at_s"),
     "where without =": (dict(x="w0", where=["species"]), "--where expects OPTION=VALUE"),
     "where on an axis": (dict(x="w0", where=["w0=0.1"]), "--where w0 fixes an axis"),
     "where value absent": (dict(x="w0", where=["species=mosquito"]), "no value 'mosquito' of species"),
@@ -208,6 +207,20 @@ def test_bad_input_raises_one_line_and_writes_nothing(store, tmp_path, arguments
         plot_sweep(store, **arguments)
     assert message in str(raised.value) and "\n" not in str(raised.value), str(raised.value)
     assert listing(store) == before and list(tmp_path.iterdir()) == []
+
+
+def test_failure_times_plot_and_a_store_without_them_is_refused(copy, tmp_path):
+    written = plot_sweep(copy, "params.controller.K", "w0", metric="failed_at_s", where=["species=hawkmoth"],
+                         out=tmp_path / "failed.png")
+    assert_real_png(written.png)
+    diverged = [r for r in records_of(copy) if r["status"] == "diverged" and r["scenario"]["species"] == "hawkmoth"]
+    assert diverged and all(r["failed_at_s"] > 0 for r in diverged)
+    for record in records_of(copy):  # a store of a version that did not record them
+        record.pop("failed_at_s", None)
+        record["summary"].pop("failed_at_s", None)
+        (copy / "runs" / f"{record['id']}.json").write_text(json.dumps(record))
+    with pytest.raises(PlotError, match="no run in this store records failed_at_s"):
+        plot_sweep(copy, "w0", metric="failed_at_s", out=tmp_path / "none.png")
 
 
 @pytest.mark.parametrize("make", ["absent", "empty", "file", "no runs", "other json"])

@@ -199,9 +199,9 @@ def plan(store, x, y=None, metric=DEFAULT_METRIC, where=()):
 def _check_metric(store, metric):
     if metric not in METRICS:
         raise PlotError(f"unknown metric {metric!r}; choose from {', '.join(METRICS)}")
-    if not any(metric in r.get("summary", {}) for r in store.records):
+    if not any(_recorded(r, metric) for r in store.records):
         raise PlotError(f"no run in this store records {metric}; choose from "
-                        f"{', '.join(m for m in METRICS if any(m in r['summary'] for r in store.records))}")
+                        f"{', '.join(m for m in METRICS if any(_recorded(r, m) for r in store.records))}")
 
 
 def _listing(varying):
@@ -248,13 +248,18 @@ def _check_count(x, y, others, varying, count):
                     + ("" if y else ", or give it as --y"))
 
 
+def _recorded(record, metric):
+    """Whether a run file records the metric: in its summary, or (failed_at_s) beside it."""
+    return metric in record.get("summary", {}) or metric in record
+
+
 def cell_of(record, metric):
     """The metric of a run, or its status word when the run gives no value for it."""
     if record is None:
         return "missing"
     if record["status"] != VALUE_STATUS.get(metric, "ok"):
         return record["status"]
-    value = record["summary"].get(metric)
+    value = record["summary"].get(metric, record.get(metric))
     if value is None or not math.isfinite(value):
         return "none"
     return float(value)
