@@ -1,10 +1,12 @@
-"""hoverfmu's co-simulation side: master, reference solver, scenarios and CLI.
+"""hoverfmu's co-simulation side, in layers that import only downward.
 
-The master is split as in libcosim: ``system`` (description), ``slave`` (one
-FMU through fmpy), ``algorithm`` (what happens at a communication point),
-``functions`` (delay and noise blocks), ``observers`` (recording) and
-``execution`` (the run loop).  ``scenario`` maps user options to a system,
-``reference`` solves the same loop monolithically.
+``master`` is a generic fixed-step FMI 2.0 co-simulation master, split as in
+libcosim (system, slave, algorithm, functions, observers, execution);
+``hover`` maps the study's options to systems of FMUs (scenarios), solves the
+same loops monolithically (the reference solver) and computes metrics;
+``verification`` holds the stored traces and ``verify``; ``studies`` the
+sweeps on Dask, tuning, stability, ``reproduce`` and the studies beyond the
+paper; ``cli`` is the command line.
 """
 
 from hoverfmu.cosim.hover.api import reference, run

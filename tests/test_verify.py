@@ -153,17 +153,10 @@ def test_filtered_es_trace_passes_verify_with_both_kinds(kind, request):
 
 @pytest.fixture(scope="module")
 def hawkmoth_40s_reference(tmp_path_factory):
-    """`hoverfmu reference --species hawkmoth --t-end 40`: (exit code, wall s, RSS growth bytes, summary, trace)."""
-    import resource
-    import time
-
+    """`hoverfmu reference --species hawkmoth --t-end 40`: (exit code, summary, trace)."""
     out = tmp_path_factory.mktemp("reference_40s")
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    started = time.perf_counter()
     code = main(["reference", "--species", "hawkmoth", "--t-end", "40", "--out", str(out)])
-    elapsed = time.perf_counter() - started
-    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024  # Linux reports KiB
-    return code, elapsed, grown, json.loads((out / "summary.json").read_text()), read_trace(out / "trace.csv")
+    return code, json.loads((out / "summary.json").read_text()), read_trace(out / "trace.csv")
 
 
 def first_time_beyond(t, z, level):
@@ -172,13 +165,16 @@ def first_time_beyond(t, z, level):
     return float(t[outside[0]]) if outside.size else None
 
 
-def test_reference_of_the_diverging_hawkmoth_run_stops_at_divergence_in_seconds(hawkmoth_40s_reference, capsys):
-    code, elapsed, grown, summary, _ = hawkmoth_40s_reference
+def test_reference_of_the_diverging_hawkmoth_run_stops_at_divergence(hawkmoth_40s_reference):
+    code, summary, (columns, trace) = hawkmoth_40s_reference
     assert code == 1 and summary["status"] == "diverged"
     # issue 10's independent RK4 (h = 1e-4 and 1e-5 s) diverges at 29.3 s, stated to 0.1 s
     assert summary["failed_at_s"] == pytest.approx(29.3, abs=0.05)
-    # it used to run > 20 min and reach 4.3 GB; now about 7 s (2-core machine) and a few MB for the trace
-    assert elapsed < 60.0 and grown < 300e6, (elapsed, grown)
+    # the solve stops there (a terminal event) and keeps only the requested samples, one per 2 ms
+    # step up to the divergence: without the event it crawls on to 40 s through the blow-up
+    time = trace[:, columns.index("time")]
+    assert time[-1] <= summary["failed_at_s"] and len(time) == int(summary["failed_at_s"] / 2e-3) + 1
+    np.testing.assert_allclose(np.diff(time), 2e-3, rtol=1e-9)
 
 
 def test_cosimulation_of_hawkmoth_a180_diverges_when_the_reference_does(hawkmoth_40s_reference, native_fmu_dir):
@@ -195,7 +191,7 @@ def test_cosimulation_of_hawkmoth_a180_diverges_when_the_reference_does(hawkmoth
     """
     from hoverfmu.cosim import run
 
-    _, _, _, summary, (columns, reference) = hawkmoth_40s_reference
+    _, summary, (columns, reference) = hawkmoth_40s_reference
     result, co = run(Scenario(t_end=40.0, step=2.5e-4, record_every=4, native=True), native_fmu_dir)
     assert co["status"] == "diverged"
     assert co["failed_at_s"] == pytest.approx(summary["failed_at_s"], abs=0.1)
