@@ -148,7 +148,8 @@ def _verification_commands(commands):
                        help="stored traces by name (one or more; repeatable)")
     which.add_argument("--all", action="store_true", help="every stored trace")
     verify.add_argument("--step", type=_number,
-                        help="communication step, s (default: each controller's, 2e-3 ES and open loop, 2.5e-4 PID)")
+                        help="communication step, s (default: each trace's, 2e-3 ES and open loop, 2.5e-4 PID "
+                             "and the diverging loop)")
     verify.add_argument("--convergence", action="store_true",
                         help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
                              "hawkmoth_es_z2_w0_0.2)")
@@ -340,7 +341,7 @@ def _verify(args):
     from hoverfmu.cosim.verification.traces import TRACES_DIR, stored_names
 
     folder = args.traces or TRACES_DIR
-    step = args.step  # None: each scenario at its controller's default step
+    step = args.step  # None: each trace at its scenario's step
     if step is not None and step <= 0:
         raise UsageError(f"step must be > 0 s, got {step!r}")
     if not (args.convergence or args.all or args.scenario):

@@ -496,7 +496,7 @@ def test_verify_all_native_passes_every_stored_trace(native_fmu_dir, capsys):
     from hoverfmu.cosim.cli import main
 
     n = len(stored_names())
-    assert n >= 16  # issue 9: 16 of 16
+    assert n >= 18  # every catalogue trace, the diverging loop's included
     assert main(["verify", "--all", "--native", "--fmu-dir", str(native_fmu_dir)]) == 0
     out = capsys.readouterr().out
     assert "verify (native FMUs)" in out and f"{n} of {n} scenarios pass" in out, out

@@ -1,6 +1,6 @@
 """The stored reference traces (traces/) are what the current reference solver produces.
 
-Solving all 16 at full length takes about a minute on 2 cores (the fast
+Solving all 18 at full length takes about a minute on 2 cores (the fast
 flappers need ~10 s each), so the test splits the check:
 
 * every trace: its metadata (scenario, resolved FMU parameters, solver and
@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from hoverfmu.cosim.hover.results import read_trace
-from hoverfmu.cosim.verification.traces import CATALOG, GRID, StoredTrace, compute, metadata, paths, stored_names
+from hoverfmu.cosim.verification.traces import (CATALOG, DIVERGING, GRID, StoredTrace, compute, metadata, paths,
+                                                stored_names)
 
 FULL = ("hawkmoth_es_z2_w0_0.2", "hawkmoth_open_loop_trim")
 PREFIX_S = 0.5
@@ -45,6 +46,11 @@ def test_metadata_is_what_the_catalog_gives_now(name):
     expected = json.loads(json.dumps(metadata(name, scenario, description)))  # tuples as JSON lists
     for key in ("scenario", "parameters", "solver", "grid_s", "columns", "description"):
         assert stored[key] == expected[key], f"{name}: {key} changed; run hoverfmu regenerate-traces"
+    if name in DIVERGING:  # the solve's failure time is checked against a fresh solve in test_verify
+        assert stored["divergence"]["compared_until_s"] == expected["divergence"]["compared_until_s"]
+        assert 0 < stored["divergence"]["compared_until_s"] < stored["divergence"]["failed_at_s"] < scenario.t_end
+    else:
+        assert "divergence" not in stored
     for key in ("hoverfmu", "python", "numpy", "scipy"):
         assert stored["versions"][key], key
 
@@ -70,10 +76,13 @@ def test_cross_check_layout(name):
     scenario = CATALOG[name][0]
     columns, data = read_trace(files["ref"])
     assert columns == ["time", "z", "w"]
-    assert np.allclose(np.diff(data[:, 0]), GRID, rtol=0, atol=1e-9) and data[-1, 0] == pytest.approx(scenario.t_end)
+    # a diverging loop's trace ends at the last grid point before the reference stopped
+    end = StoredTrace(name).failed_at_s or scenario.t_end
+    assert np.allclose(np.diff(data[:, 0]), GRID, rtol=0, atol=1e-9)
+    assert end - GRID < data[-1, 0] <= end + 1e-9
     options = dict(line.split(",") for line in files["opt"].read_text().splitlines())
     assert set(options) == {"StartTime", "StopTime", "StepSize", "RelTol"}
     assert float(options["StopTime"]) == scenario.t_end and float(options["StepSize"]) == scenario.step
     assert float(options["RelTol"]) <= 1e-9  # far below every verification tolerance
     assert files["input"].is_file() == (scenario.controller == "open-loop")
-    assert files["ref"].stat().st_size < 1_000_000  # small files
+    assert files["ref"].stat().st_size < 40 * len(data) + 100  # small files: three 10-digit numbers a row

@@ -1,8 +1,8 @@
 """hoverfmu verify, regenerate-traces and export-ssp on the command line.
 
 Full-length verification of every stored scenario is ``hoverfmu verify
---all`` (about 10 s, not run here); these tests use one stored 10 s trace and
-short traces written into a temporary folder.
+--all`` (tests/test_native.py runs it with the native FMUs); these tests use a
+few stored traces and short traces written into a temporary folder.
 """
 
 import json
@@ -15,7 +15,7 @@ import pytest
 from hoverfmu.cosim import Scenario
 from hoverfmu.cosim.cli import main
 from hoverfmu.cosim.hover.results import read_trace, write_trace
-from hoverfmu.cosim.verification.traces import TRACES_DIR, paths, write
+from hoverfmu.cosim.verification.traces import DIVERGING_TRACE, TRACES_DIR, StoredTrace, paths, write
 
 SHORT = "hawkmoth_es_1s"
 
@@ -198,3 +198,39 @@ def test_cosimulation_of_hawkmoth_a180_diverges_when_the_reference_does(hawkmoth
     lost_ref = first_time_beyond(reference[:, columns.index("time")], reference[:, columns.index("z")], 1.0)
     lost_co = first_time_beyond(result.column("time"), result.column("z"), 1.0)
     assert lost_co == pytest.approx(lost_ref, abs=0.03)
+
+
+def test_stored_diverging_trace_ends_where_the_reference_solver_stops(hawkmoth_40s_reference):
+    """The trace's recorded failure time is what `hoverfmu reference` gives now (its solve, other sampling)."""
+    _, summary, _ = hawkmoth_40s_reference
+    trace = StoredTrace(DIVERGING_TRACE)
+    assert trace.failed_at_s == pytest.approx(summary["failed_at_s"], abs=1e-6)
+    assert trace.column("time")[-1] == pytest.approx(trace.failed_at_s, abs=1e-3)
+
+
+def test_verify_the_diverging_trace_at_its_step_and_fail_it_at_2ms(native_fmu_dir, capsys):
+    """At the trace's step (2.5e-4 s) the native co-simulation diverges within 0.1 s of the reference
+    (measured 0.058 s) and matches it over the first 20 s; at 2 ms it still matches over 20 s but
+    diverges 0.59 s late, and verify says so."""
+    from hoverfmu.cosim.verification.verify import DIVERGENCE_METRIC, verify
+
+    [(_, checks, note)] = verify([DIVERGING_TRACE], None, TRACES_DIR, native_fmu_dir, native=True)
+    assert all(c.passed for c in checks), [(c.name, c.error, c.tolerance) for c in checks]
+    assert [c.name for c in checks][-1] == DIVERGENCE_METRIC and note.startswith("diverged at 29.")
+    [(_, checks, note)] = verify([DIVERGING_TRACE], 2e-3, TRACES_DIR, native_fmu_dir, native=True)
+    failed = [c.name for c in checks if not c.passed]
+    assert failed == [DIVERGENCE_METRIC], [(c.name, c.error, c.tolerance) for c in checks]
+    assert 0.4 < checks[-1].error < 0.8
+
+
+def test_verify_fails_a_run_that_does_not_diverge_where_the_trace_does(short_traces, native_fmu_dir, tmp_path, capsys):
+    folder = tmp_path / "traces"
+    shutil.copytree(short_traces / SHORT, folder / SHORT)
+    meta = paths(SHORT, folder)["meta"]
+    record = json.loads(meta.read_text())
+    record["divergence"] = {"compared_until_s": 0.5, "failed_at_s": 0.9}  # the loop runs its 1 s
+    meta.write_text(json.dumps(record))
+    assert main(["verify", "--scenario", SHORT, "--traces", str(folder), "--fmu-dir", str(native_fmu_dir),
+                 "--native"]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL (the co-simulation did not diverge; the reference does at 0.9 s)" in out

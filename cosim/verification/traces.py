@@ -10,7 +10,8 @@ They are laid out as the FMI cross-check expects, one folder per scenario::
     traces/<name>/<name>.opt       StartTime, StopTime, StepSize, RelTol
     traces/<name>/<name>_in.csv    the inputs that drive the plant alone (open loop only)
     traces/<name>/<name>.json      metadata: scenario, FMU parameters, solver,
-                                   tolerances, package versions
+                                   tolerances, package versions; for a loop that
+                                   diverges, when (the trace ends there)
 
 ``hoverfmu regenerate-traces`` rewrites them from :data:`CATALOG`; a test
 checks that the stored files are what the current solver produces.
@@ -66,11 +67,24 @@ def _catalog():
         Scenario(params=filters),
         "hawkmoth ES J=z^2, w0 = 0.2 m/s, washout omega_h = 1 rad/s, low-pass omega_l = 200 rad/s, "
         "demodulation phase 0.3 rad, 10 s (it does not hover: z drifts down)")
+    cases[DIVERGING_TRACE] = (
+        Scenario(t_end=40.0, step=2.5e-4),
+        "hawkmoth ES J=z^2 at Table III's a = 180 rad/s, w0 = 0.2 m/s, 40 s: holds its height, then "
+        "diverges near 29.3 s (the reference stops there); verified at 2.5e-4 s")
     cases["hawkmoth_open_loop_trim"] = (
         Scenario(controller="open-loop"),
         "hawkmoth open loop at the trim amplitude: the plant alone, input tau_cos = sqrt(2 g/kL)*2 pi f, 10 s")
     return cases
 
+
+DIVERGING_TRACE = "hawkmoth_es_z2_w0_0.2_40s"
+DIVERGING = {DIVERGING_TRACE: 20.0}
+"""Traces whose loop diverges, and until when (s) verify compares their signals.
+
+After about 5 s a growing mode multiplies any difference by about 3.6 every 5 s
+(docs/beyond.md), so by 25 s the co-simulation at 2.5e-4 s is 3e-4 of max|z|
+off and by 28 s 1.2e-2 however well it tracks the loop: the signals are
+compared while the loop holds its height, and the divergence by its time."""
 
 CATALOG = _catalog()
 
@@ -88,6 +102,7 @@ def grid_scenario(scenario):
 
 def metadata(name, scenario, description):
     """The metadata of one trace: everything that determines it, and what made it."""
+    divergence = {"divergence": {"compared_until_s": DIVERGING[name]}} if name in DIVERGING else {}
     return {
         "name": name,
         "description": description,
@@ -99,17 +114,26 @@ def metadata(name, scenario, description):
         "generated_by": "hoverfmu regenerate-traces (cosim/traces.py)",
         "versions": {"hoverfmu": importlib.metadata.version("hoverfmu"), "python": platform.python_version(),
                      "numpy": np.__version__, "scipy": importlib.metadata.version("scipy")},
+        **divergence,
     }
 
 
-def compute(scenario, t_end=None):
-    """(columns, data) of a scenario's trace; ``t_end`` solves only a prefix (for tests)."""
+def solve(scenario, t_end=None, may_diverge=False):
+    """The reference solver's RunResult for a scenario's trace; ``t_end`` solves only a prefix (for tests).
+
+    A diverged solve is an error unless ``may_diverge`` (the traces of :data:`DIVERGING`)."""
     solved = grid_scenario(scenario if t_end is None else scenario.with_options(t_end=t_end))
     settings = solver_settings(scenario)
     result = reference_solve(solved.setup, rtol=settings["rtol"], atol=settings["atol"], method=settings["method"],
                              max_step=settings["max_step"])
-    if result.status != "ok":
+    if result.status != "ok" and not (may_diverge and result.status == "diverged"):
         raise RuntimeError(f"the reference solver failed: {result.message}")
+    return result
+
+
+def compute(scenario, t_end=None, may_diverge=False):
+    """(columns, data) of a scenario's trace (see :func:`solve`)."""
+    result = solve(scenario, t_end, may_diverge)
     keep = ["time", *COLUMNS]
     return keep, result.data[:, [result.columns.index(c) for c in keep]]
 
@@ -138,12 +162,16 @@ def _write_input(path, scenario):
 def write(name, scenario, description, folder=TRACES_DIR):
     """Solve and write one trace's files into ``folder/name``; return the ref.csv path."""
     files = paths(name, folder)
-    columns, data = compute(scenario)
-    write_trace(files["ref"], columns, data)
+    result = solve(scenario, may_diverge=name in DIVERGING)
+    columns = ["time", *COLUMNS]
+    write_trace(files["ref"], columns, result.data[:, [result.columns.index(c) for c in columns]])
     _write_opt(files["opt"], scenario, solver_settings(scenario)["rtol"])
     if scenario.controller == "open-loop":
         _write_input(files["input"], scenario)
-    write_json(files["meta"], metadata(name, scenario, description))
+    meta = metadata(name, scenario, description)
+    if result.failed_at_s is not None:
+        meta["divergence"]["failed_at_s"] = result.failed_at_s
+    write_json(files["meta"], meta)
     return files["ref"]
 
 
@@ -183,6 +211,10 @@ class StoredTrace:
         self.meta = json.loads(self.files["meta"].read_text())
         self.scenario = Scenario(**self.meta["scenario"])
         self.columns, self.data = read_trace(self.files["ref"])
+        divergence = self.meta.get("divergence")
+        self.failed_at_s = divergence["failed_at_s"] if divergence else None
+        """When the reference diverged (s), or None for a loop that runs to its end."""
+        self.compared_until_s = divergence["compared_until_s"] if divergence else None
 
     def column(self, name):
         return self.data[:, self.columns.index(name)]

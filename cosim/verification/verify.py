@@ -24,6 +24,13 @@ averages out.  Settling time needs its own kind of bound: z carries a ripple
 at the flapping frequency, so the last exit from the 2 % band can move by a
 whole ripple period when a crest grazes the band, however small the error of z.
 
+A trace of a loop that diverges (``traces.DIVERGING``) is compared while the
+loop holds its height (its ``compared_until_s``), and one more check holds the
+time at which the co-simulation diverges to the reference's: within 0.1 s, the
+time the loop takes from |z| = 1 m to the blow-up (measured), over which the
+two stop on different criteria (the reference at its |z| = 1 km event, the
+co-simulation at |z| > 1 km or when its fixed-step plant goes non-finite).
+
 The PID scenarios take de/dt from the plant's velocity (the FMU's rate input,
 as the reference has it) and run at 2.5e-4 s: with the paper's GA-optimal
 gains, ten to thirty times the hand-tuned ones, U moves within a step while
@@ -45,12 +52,15 @@ OVERSHOOT_ABS, OVERSHOOT_REL = 0.1, 1e-3
 SETTLING_GRID_INTERVALS = 2
 CONVERGENCE_SCENARIO = "hawkmoth_es_z2_w0_0.2"
 """The scenario of ``hoverfmu verify --convergence`` without --scenario."""
+DIVERGENCE_TIME_S = 0.1
 METRICS = ("z max", "z RMS", "w max", "w RMS", "final z", "overshoot", "settling")
+DIVERGENCE_METRIC = "diverges at"
 
 TOLERANCE_TEXT = (f"tolerances: z max {Z_MAX_REL:g}, z RMS {Z_RMS_REL:g}, w max {W_MAX_REL:g}, "
                   f"w RMS {W_RMS_REL:g}, final z {FINAL_REL:g} (x max|ref| of the signal); overshoot "
                   f"{OVERSHOOT_ABS:g} points + {OVERSHOOT_REL:g} x ref; settling 1/f + "
-                  f"{SETTLING_GRID_INTERVALS} grid intervals")
+                  f"{SETTLING_GRID_INTERVALS} grid intervals; a loop that diverges: compared until its "
+                  f"trace's compared_until_s, diverges at +-{DIVERGENCE_TIME_S:g} s")
 
 
 class VerifyError(ValueError):
@@ -108,30 +118,41 @@ def compare_signals(t, z, w, z_ref, w_ref, frequency):
 
 
 def compare(trace, t, z, w):
-    """The checks of a co-simulated (t, z, w) against a stored trace (rows every max(h, 1 ms))."""
+    """The checks of a co-simulated (t, z, w) against a stored trace (rows every max(h, 1 ms)).
+
+    For a trace of a diverging loop, only the rows up to its ``compared_until_s``."""
     stride = int(round((t[1] - t[0]) / GRID)) if len(t) > 1 else 1
     t_ref = trace.column("time")[::stride]
+    if trace.compared_until_s is not None:
+        rows = int(np.count_nonzero(t_ref <= trace.compared_until_s + 1e-9))
+        t, z, w, t_ref = t[:rows], z[:rows], w[:rows], t_ref[:rows]
     if len(t_ref) != len(t) or not np.allclose(t_ref, t, rtol=0, atol=1e-9):
         raise VerifyError(f"{trace.name}: the co-simulation's time grid does not match the trace's")
-    return compare_signals(t, z, w, trace.column("z")[::stride], trace.column("w")[::stride],
+    return compare_signals(t, z, w, trace.column("z")[::stride][:len(t)], trace.column("w")[::stride][:len(t)],
                            trace.meta["parameters"]["plant"]["f"])
 
 
 class Diverged(Exception):
     """The co-simulation of a stored scenario diverged (its message names the time)."""
 
+    def __init__(self, message, failed_at_s, signals):
+        super().__init__(message)
+        self.failed_at_s = failed_at_s
+        self.signals = signals  # (t, z, w) recorded up to the divergence
+
 
 def cosimulate(trace, step, fmu_dir=None, native=False):
     """(t, z, w) of the co-simulation of a trace's scenario at ``step`` (``native``: the native FMUs),
-    on the common grid."""
+    on the common grid; :class:`Diverged` when the run diverged."""
     from hoverfmu.cosim.hover.api import run
 
     every, _ = grid_ratio(step)
     scenario = trace.scenario.with_options(step=step, record_every=every, native=native)
     result, summary = run(scenario, fmu_dir)
+    signals = result.column("time"), result.column("z"), result.column("w")
     if summary["status"] != "ok":
-        raise Diverged(summary["message"])
-    return result.column("time"), result.column("z"), result.column("w")
+        raise Diverged(summary["message"], summary.get("failed_at_s"), signals)
+    return signals
 
 
 def failed_checks():
@@ -140,21 +161,34 @@ def failed_checks():
 
 
 def default_step(trace):
-    """The co-simulation's default step for a trace's controller (2e-3 s ES, 2.5e-4 s PID)."""
-    from hoverfmu.cosim.hover.scenario import DEFAULT_STEPS
-
-    return DEFAULT_STEPS[trace.scenario.controller]
+    """The step a trace's scenario names: its controller's default (2e-3 s ES, 2.5e-4 s PID), or the
+    finer step a diverging loop needs (its growing mode amplifies the step's error)."""
+    return trace.scenario.step
 
 
 def verify_one(trace, step, fmu_dir=None, native=False):
-    """(name, checks, note) of one stored trace; a diverged run fails every check.
+    """(name, checks, note) of one stored trace.
 
-    ``step`` None: the default step of the trace's controller."""
+    ``step`` None: the step of the trace's scenario.  A run that diverges fails every check, unless
+    the trace's loop diverges too: then its signals are compared up to the trace's
+    ``compared_until_s`` and the time of divergence is one more check.  A run that does not diverge
+    where the trace does fails every check."""
     step = default_step(trace) if step is None else step
     try:
-        return trace.name, compare(trace, *cosimulate(trace, step, fmu_dir, native)), ""
+        signals = cosimulate(trace, step, fmu_dir, native)
     except Diverged as error:
-        return trace.name, failed_checks(), f"co-simulation diverged: {error}"
+        if trace.failed_at_s is None:
+            return trace.name, failed_checks(), f"co-simulation diverged: {error}"
+        time = Check(DIVERGENCE_METRIC, abs(error.failed_at_s - trace.failed_at_s), DIVERGENCE_TIME_S)
+        if error.signals[0][-1] < trace.compared_until_s:
+            return trace.name, failed_checks() + [time], f"co-simulation diverged early: {error}"
+        return trace.name, compare(trace, *error.signals) + [time], \
+            f"diverged at {error.failed_at_s:.6g} s, the reference at {trace.failed_at_s:.6g} s"
+    if trace.failed_at_s is not None:
+        missed = Check(DIVERGENCE_METRIC, float("inf"), DIVERGENCE_TIME_S)
+        return (trace.name, failed_checks() + [missed],
+                f"the co-simulation did not diverge; the reference does at {trace.failed_at_s:.6g} s")
+    return trace.name, compare(trace, *signals), ""
 
 
 def verify(names, step, folder=TRACES_DIR, fmu_dir=None, native=False):
@@ -175,6 +209,8 @@ def load(name, folder=TRACES_DIR):
 
 
 def _cell(check):
+    if check is None:  # a metric that does not apply to this trace
+        return f"{'':>19}"
     text = f"{check.error:.2e}/{check.tolerance:.1e}" if check.tolerance == check.tolerance else "-"
     return f"{text:>18}{' ' if check.passed else '!'}"
 
@@ -182,14 +218,18 @@ def _cell(check):
 def table(results, step, kind="pythonfmu"):
     """The verification table as text: one row per scenario, error/tolerance per metric ('!' fails)."""
     width = max([len(name) for name, _, _ in results] + [8])
-    at = "the default steps (2e-3 s ES and open loop, 2.5e-4 s PID)" if step is None else f"step {step:g} s"
+    metrics = METRICS + ((DIVERGENCE_METRIC,) if any(c.name == DIVERGENCE_METRIC for _, checks, _ in results
+                                                     for c in checks) else ())
+    at = ("the traces' steps (2e-3 s ES and open loop, 2.5e-4 s PID and the diverging loop)" if step is None
+          else f"step {step:g} s")
     lines = [f"verify ({kind} FMUs) at {at} against the stored traces; each cell: error / tolerance "
              "(units of the signal: m, m/s, percentage points, s), '!' marks a failure",
              TOLERANCE_TEXT,
-             f"{'scenario':<{width}}  " + " ".join(f"{m:>18} " for m in METRICS) + "  result"]
+             f"{'scenario':<{width}}  " + " ".join(f"{m:>18} " for m in metrics) + "  result"]
     for name, checks, note in results:
         verdict = "pass" if all(c.passed for c in checks) else "FAIL"
-        lines.append(f"{name:<{width}}  " + " ".join(_cell(c) for c in checks) + f"  {verdict}"
+        by_name = {c.name: c for c in checks}
+        lines.append(f"{name:<{width}}  " + " ".join(_cell(by_name.get(m)) for m in metrics) + f"  {verdict}"
                      + (f" ({note})" if note else ""))
     passed = sum(all(c.passed for c in checks) for _, checks, _ in results)
     lines.append(f"{passed} of {len(results)} scenarios pass")
