@@ -38,3 +38,27 @@ def test_fmu_carries_its_readme_and_reference(fmu_dir):
     with zipfile.ZipFile(fmu_dir / "EsController.fmu") as archive:
         names = archive.namelist()
     assert "documentation/README.md" in names and "documentation/EsController_ref.csv" in names
+
+
+def _markdown_pages():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    return root, [root / "README.md", *sorted((root / "docs").glob("*.md")), *sorted((root / "fmus").glob("*/README.md"))]
+
+
+def test_links_of_the_readme_and_docs_resolve_inside_the_repository():
+    """Every relative link of the README, docs/ and the model readmes names a file of the checkout."""
+    import re
+
+    root, pages = _markdown_pages()
+    broken = []
+    for page in pages:
+        text = re.sub(r"`[^`\n]*`", "", re.sub(r"```.*?```", "", page.read_text(), flags=re.S))  # code is no link
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+            if "://" in target or target.startswith("mailto:"):
+                continue
+            path = (page.parent / target).resolve()
+            if not path.exists() or root not in path.parents:
+                broken.append(f"{page.relative_to(root)}: {target}")
+    assert not broken, broken
