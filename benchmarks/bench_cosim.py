@@ -1,6 +1,6 @@
 """Speed of the co-simulation, both FMU kinds, against compiled and scipy monolithic solves, in one run.
 
-What is measured (issue 9; docs/benchmarks.md has the last run and what it means):
+What is measured (docs/benchmarks.md has the last run and what it means):
 
 * the stepping loop of our master (``hoverfmu.cosim.master``: exchange, record,
   bounds check, fmi2DoStep; without loading the FMUs) for hawkmoth ES J=z^2,
@@ -141,17 +141,26 @@ def run_model(library, case, setup, n_steps):
     return seconds, np.frombuffer(out).reshape(-1, 5)[:, 0].copy()
 
 
-def run_host(library, case, setup, paths, n_steps):
-    """(seconds, z per point) of our master's exchange in C on FMU instances loaded by our slave."""
+@contextmanager
+def loaded_pair(setup, paths):
+    """The set-up's plant and controller as instantiated FmuSlaves, freed on exit."""
     from hoverfmu.cosim.master.slave import FmuSlave
 
-    _, controller_outputs, controller_inputs, _ = CASES[case]
     slaves = {}
     try:
         for component in setup.system.components:
             slaves[component.name] = FmuSlave(paths[component.model], component.name)
             slaves[component.name].instantiate(component.parameters, 0.0, setup.scenario.t_end)
-        plant, controller = slaves["plant"], slaves["controller"]
+        yield slaves["plant"], slaves["controller"]
+    finally:
+        for slave in slaves.values():
+            slave.close()
+
+
+def run_host(library, case, setup, paths, n_steps):
+    """(seconds, z per point) of our master's exchange in C on FMU instances loaded by our slave."""
+    _, controller_outputs, controller_inputs, _ = CASES[case]
+    with loaded_pair(setup, paths) as (plant, controller):
         functions = (ctypes.c_void_p * 6)(*(ctypes.cast(getattr(s.fmu.dll, f), ctypes.c_void_p).value
                                             for s in (plant, controller)
                                             for f in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")))
@@ -170,9 +179,6 @@ def run_host(library, case, setup, paths, n_steps):
         seconds = timed(lambda: failed.append(library.host_loop(*arguments)))
         if failed[0] != -1:
             raise RuntimeError(f"the C host loop failed at step {failed[0]}")
-    finally:
-        for slave in slaves.values():
-            slave.close()
     return seconds, np.frombuffer(rows).reshape(-1, width)[:, 1].copy()
 
 
@@ -180,15 +186,8 @@ def run_bare_calls(case, setup, paths, n_steps):
     """(seconds, z per point) of a Python loop making only our master's six FMI calls per step, as
     it makes them (ctypes, arguments made once, GIL held), without status checks or bookkeeping:
     the cost of calling C from Python at all."""
-    from hoverfmu.cosim.master.slave import FmuSlave
-
     _, controller_outputs, controller_inputs, _ = CASES[case]
-    slaves = {}
-    try:
-        for component in setup.system.components:
-            slaves[component.name] = FmuSlave(paths[component.model], component.name)
-            slaves[component.name].instantiate(component.parameters, 0.0, setup.scenario.t_end)
-        plant, controller = slaves["plant"], slaves["controller"]
+    with loaded_pair(setup, paths) as (plant, controller):
 
         def function(slave, name):
             call = ctypes.PyDLL(slave.fmu.dll._name, handle=slave.fmu.dll._handle)[name]
@@ -220,9 +219,6 @@ def run_bare_calls(case, setup, paths, n_steps):
             step_c(c, t, h, 1)
         seconds = time.perf_counter() - started
         zs = np.frombuffer(data).reshape(n_steps + 1, -1)[:, 0].copy()
-    finally:
-        for slave in slaves.values():
-            slave.close()
     return seconds, zs
 
 
@@ -412,7 +408,7 @@ def print_processes(times, repeat):
 
 
 def print_targets(loop_times, process_times):
-    print("\ntargets (issue 9)")
+    print("\ntargets")
     if "C RK4 at 1e-4 s" in loop_times["es"]:
         value = ratio(loop_times["es"], "master loop, native", "C RK4 at 1e-4 s")
         print(f"  native co-simulation loop / compiled RK4 <= 2:  {value:.2f}  {'met' if value <= 2 else 'NOT met'}")

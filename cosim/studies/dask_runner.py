@@ -64,8 +64,10 @@ def open_client(workers=None, scheduler=None):
         finally:
             client.close()
         return
+    # the dashboard on a free port: None does not turn it off, and a second cluster on the machine
+    # would find 8787 taken (a warning on every start)
     cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     try:
         with Client(cluster) as client:
             yield client

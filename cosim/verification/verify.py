@@ -1,24 +1,25 @@
 """Verification of the co-simulation against the stored reference traces (``hoverfmu verify``).
 
 For each stored scenario the co-simulation is run at a communication step h
-and compared with its trace (``cosim/traces.py``) on their common time grid
+and compared with its trace (``traces.py``) on their common time grid
 (every max(h, 1 ms)).  Each metric has a stated tolerance, relative to the
 trace's own scale so that one table serves every species:
 
-=====================  ==================================================  ==================================
-metric                 tolerance                                           worst measured at h = 2 ms
-=====================  ==================================================  ==================================
-max abs error of z     1e-3 x max|z_ref|  (issue 1's acceptance bound)     4.2e-4 (hawkmoth hand PID)
-RMS error of z         5e-4 x max|z_ref|                                   2.0e-4 (hawkmoth ES, delay 0.04 s)
-max abs error of w     1e-2 x max|w_ref|                                   3.1e-3 PID, 2.5e-4 ES
-RMS error of w         1e-3 x max|w_ref|                                   1.9e-4 (hand PID)
-final z                1e-3 x max|z_ref|                                   2.1e-4 (bumblebee)
-overshoot              0.1 percentage point + 1e-3 x |overshoot_ref|       0.14 points of 770 % (hand PID)
-settling time (2 %)    one flapping period 1/f + 2 grid intervals          2 ms, one grid interval (dragonfly)
-=====================  ==================================================  ==================================
+=====================  ==================================================  =========================================
+metric                 tolerance                                           worst share of it (``verify --all``)
+=====================  ==================================================  =========================================
+max abs error of z     1e-3 x max|z_ref|  (the acceptance bound)           0.25 (hawkmoth ES, delay 0.04 s)
+RMS error of z         5e-4 x max|z_ref|                                   0.40 (hawkmoth ES, delay 0.04 s)
+max abs error of w     1e-2 x max|w_ref|                                   0.09 (hawkmoth GA-gain PID)
+RMS error of w         1e-3 x max|w_ref|                                   0.51 (hawkmoth GA-gain PID)
+final z                1e-3 x max|z_ref|                                   0.24 (hawkmoth ES with filters)
+overshoot              0.1 percentage point + 1e-3 x |overshoot_ref|       0.08 (hawkmoth ES, delay 0.04 s)
+settling time (2 %)    one flapping period 1/f + 2 grid intervals          0.19 (dragonfly ES)
+diverges at            0.1 s (a trace of a diverging loop only)            0.58 (hawkmoth ES, 40 s)
+=====================  ==================================================  =========================================
 
-Measured at each scenario's default step (2e-3 s for ES and open loop,
-2.5e-4 s for PID; ``hoverfmu verify --all``).  w has the looser bound: z
+Measured at each trace's step (2e-3 s for ES and open loop, 2.5e-4 s for
+PID and the diverging loop; ``hoverfmu verify --all``, either kind).  w has the looser bound: z
 integrates w, so w carries the flapping ripple's local errors that z
 averages out.  Settling time needs its own kind of bound: z carries a ripple
 at the flapping frequency, so the last exit from the 2 % band can move by a
