@@ -180,11 +180,12 @@ def verify_one(trace, step, fmu_dir=None, native=False):
     except Diverged as error:
         if trace.failed_at_s is None:
             return trace.name, failed_checks(), f"co-simulation diverged: {error}"
-        time = Check(DIVERGENCE_METRIC, abs(error.failed_at_s - trace.failed_at_s), DIVERGENCE_TIME_S)
+        failed_at = error.failed_at_s if error.failed_at_s is not None else float(error.signals[0][-1])
+        time = Check(DIVERGENCE_METRIC, abs(failed_at - trace.failed_at_s), DIVERGENCE_TIME_S)
         if error.signals[0][-1] < trace.compared_until_s:
             return trace.name, failed_checks() + [time], f"co-simulation diverged early: {error}"
         return trace.name, compare(trace, *error.signals) + [time], \
-            f"diverged at {error.failed_at_s:.6g} s, the reference at {trace.failed_at_s:.6g} s"
+            f"diverged at {failed_at:.6g} s, the reference at {trace.failed_at_s:.6g} s"
     if trace.failed_at_s is not None:
         missed = Check(DIVERGENCE_METRIC, float("inf"), DIVERGENCE_TIME_S)
         return (trace.name, failed_checks() + [missed],
