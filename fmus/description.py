@@ -18,7 +18,7 @@ sources give identical FMUs.
 import uuid
 from xml.etree import ElementTree
 
-from .common.variables import UNITS, check_table, fmi_type
+from .common.variables import UNITS, check_table, fmi_type, xml_value
 from .models import model_class
 
 GUID_NAMESPACE = uuid.UUID("8b0c2f4e-5d1a-4f7e-9a51-6c0d3e2b7a10")
@@ -76,14 +76,6 @@ class Interface:
         return self.variables[self.index[name] - 1][0]
 
 
-def _start_text(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
 def _scalar_variable(parent, vr, var, extra, interface):
     kind = fmi_type(var)
     attributes = {"name": var.name, "valueReference": str(vr), "description": var.description,
@@ -97,7 +89,7 @@ def _scalar_variable(parent, vr, var, extra, interface):
     element = ElementTree.SubElement(parent, "ScalarVariable", attributes)
     typed = {}
     if var.causality in ("parameter", "input"):
-        typed["start"] = _start_text(var.start)
+        typed["start"] = xml_value(var.start)
     if kind == "Real" and var.unit:
         typed["unit"] = var.unit
     if "derivative_of" in extra:

@@ -27,7 +27,7 @@ from hoverfmu.cosim.master.functions import GaussianNoise, TransportDelay
 from hoverfmu.cosim.hover.results import atomic_path
 from hoverfmu.cosim.hover.scenario import ScenarioError
 from hoverfmu.cosim.master.system import Component, Connection, SystemDescription, split_name
-from hoverfmu.fmus.common.variables import UNITS
+from hoverfmu.fmus.common.variables import UNITS, xml_value
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -80,15 +80,6 @@ def _q(prefix, tag):
     return f"{{{NS[prefix]}}}{tag}"
 
 
-def _text(value):
-    """A parameter value as SSP writes it (xs:double, xs:int, xs:boolean, xs:string)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
 def _connectors(parent, variables, names, kinds):
     connectors = ElementTree.SubElement(parent, _q("ssd", "Connectors"))
     for name in names:
@@ -106,7 +97,7 @@ def _parameter_binding(parent, component, variables):
     parameters = ElementTree.SubElement(parameter_set, _q("ssv", "Parameters"))
     for name, value in component.parameters.items():
         parameter = ElementTree.SubElement(parameters, _q("ssv", "Parameter"), name=name)
-        attributes = {"value": _text(value)}
+        attributes = {"value": xml_value(value)}
         if variables[name].type == "Real" and variables[name].unit:
             attributes["unit"] = variables[name].unit
         ElementTree.SubElement(parameter, _q("ssv", variables[name].type), attributes)

@@ -86,6 +86,16 @@ def fmi_type(var):
     return FMI_TYPES[type(var.start)]
 
 
+def xml_value(value):
+    """A start or parameter value as XML writes it (xs:boolean, xs:double by repr, xs:int, xs:string);
+    the modelDescription's start values and an SSP's parameter bindings say the same thing."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
 def short_real(value):
     """A float as the shortest '%g' text that reads back as the same number ('nan', 'inf', '-inf').
 
