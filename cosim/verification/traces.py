@@ -133,7 +133,11 @@ def solve(scenario, t_end=None, may_diverge=False):
 
 def compute(scenario, t_end=None, may_diverge=False):
     """(columns, data) of a scenario's trace (see :func:`solve`)."""
-    result = solve(scenario, t_end, may_diverge)
+    return _trace_columns(solve(scenario, t_end, may_diverge))
+
+
+def _trace_columns(result):
+    """(columns, data) of a solve as a trace keeps them: time and :data:`COLUMNS`."""
     keep = ["time", *COLUMNS]
     return keep, result.data[:, [result.columns.index(c) for c in keep]]
 
@@ -163,8 +167,7 @@ def write(name, scenario, description, folder=TRACES_DIR):
     """Solve and write one trace's files into ``folder/name``; return the ref.csv path."""
     files = paths(name, folder)
     result = solve(scenario, may_diverge=name in DIVERGING)
-    columns = ["time", *COLUMNS]
-    write_trace(files["ref"], columns, result.data[:, [result.columns.index(c) for c in columns]])
+    write_trace(files["ref"], *_trace_columns(result))
     _write_opt(files["opt"], scenario, solver_settings(scenario)["rtol"])
     if scenario.controller == "open-loop":
         _write_input(files["input"], scenario)
