@@ -67,6 +67,17 @@ def write_json(path, payload):
         tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n")
 
 
+def save_figure(figure, path, dpi=110):
+    """Write a matplotlib figure as PNG to ``path`` (atomically) and close it."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_path(path) as tmp:
+            figure.savefig(tmp, dpi=dpi, format="png")
+    finally:
+        plt.close(figure)
+
+
 def write_plot(path, result, title, frequency=None):
     """z, w, lift-to-weight and the controller's mean input against time.
 
@@ -96,9 +107,7 @@ def write_plot(path, result, title, frequency=None):
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title)
     figure.tight_layout()
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, dpi=110, format="png")
-    plt.close(figure)
+    save_figure(figure, path)
 
 
 def write_run(out_dir, result, summary, title, frequency=None, plot=True):

@@ -16,7 +16,7 @@ import numpy as np
 
 from hoverfmu.cosim.hover import paper
 from hoverfmu.cosim.hover.metrics import cycle_mean
-from hoverfmu.cosim.hover.results import atomic_path, write_json
+from hoverfmu.cosim.hover.results import atomic_path, save_figure, write_json
 from hoverfmu.cosim.hover.scenario import Scenario
 from hoverfmu.fmus.common.physics import G, trim_rate_amplitude
 from hoverfmu.fmus.common.species import SPECIES, species_parameters, table_ii
@@ -60,11 +60,7 @@ class Report:
         return Scenario(native=self.native, **options)
 
     def figure(self, name, fig):
-        path = self.out / name
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=80, format="png")
-        import matplotlib.pyplot as plt
-        plt.close(fig)
+        save_figure(fig, self.out / name, dpi=80)
         return f"![{name}]({name})"
 
 

@@ -245,7 +245,7 @@ def write_convergence_plot(path, result):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hoverfmu.cosim.hover.results import atomic_path
+    from hoverfmu.cosim.hover.results import save_figure
 
     evaluations, history = np.array(result.evaluations), np.array(result.history)
     completed = evaluations[:, 4] < result.failure_cost
@@ -266,6 +266,4 @@ def write_convergence_plot(path, result):
     for axis in (costs, gains):
         axis.grid(alpha=0.3)
     figure.tight_layout()
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, dpi=110, format="png")
-    plt.close(figure)
+    save_figure(figure, path)
