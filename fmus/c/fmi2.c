@@ -57,7 +57,7 @@ static const HvApi api = {
     2,
     { "instantiated", "initialization mode", "step complete", "event mode", "continuous-time mode", "terminated",
       "error", "fatal" },
-    { "a Real", "a Integer", "a Boolean", "a String" }, /* FMI 2.0 has no other type */
+    { "a Real", "an Integer", "a Boolean", "a String" }, /* FMI 2.0 has no other type */
     "vr", "nvr", "value",
     deliver,
 };
