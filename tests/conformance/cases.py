@@ -2,22 +2,30 @@
 
 A case is a function of a ``Trial`` registered with ``@case``; it runs in its
 own child process, once per FMU it applies to (``scope="fmu"``), once per kind
-(``"kind"``: all five FMUs of that kind in one process) or once in all
-(``"run"``: both kinds together).  Every FMI call states what it expects
-(``host.EXPECTATIONS``); checks of values are recorded the same way.
+(``"kind"``: all five FMUs of that kind in one process), once in all
+(``"run"``: both kinds together), or once for each FMU it applies to in turn,
+all in one child (``"each"``: the FMI 3.0 cases, cases3.py, so that a case
+costs one fork, not five).  ``fmi`` is the FMI version of the FMUs a case is
+for.  Every FMI call states what it expects (``host.EXPECTATIONS``); checks of
+values are recorded the same way.
 """
 
 import ctypes
 import math
 import random
+import re
 import shutil
 import threading
 
 from fmpy.fmi2 import FMU2Slave
 
+from hoverfmu.fmus.compiler import fmi_headers
+
 from .host import (CS, DO_STEP_STATUS, LAST_SUCCESSFUL_TIME, ME, PENDING_STATUS, TERMINATED, Fmu, Host,
-                   address_of, byref, byte_buffer, c_char_p, c_double, c_int, c_size_t, c_void_p, fmi2EventInfo,
-                   integer_buffer, integers, real_buffer, reals, string_buffer, strings, vrs)
+                   address_of, byref, byte_buffer, serialized, c_bool, c_char_p, c_double, c_int, c_size_t, c_void_p,
+                   fmi2EventInfo, fmi3_instantiation_arguments, integer_buffer, integers, real_buffer, reals,
+                   string_buffer, strings, vrs)
+from .oracle import NAMES
 from .runner import Quiet
 
 NULL = object()
@@ -26,10 +34,17 @@ NULL = object()
 CASES = []
 
 
-def case(scope="fmu", when=None, timeout=10.0):
-    """Register a case; ``when(fmu)`` limits it to the FMUs it applies to."""
+BOTH = (2, 3)
+"""``fmi`` of a case written with the Trial's calls only: it runs for the FMUs of both versions."""
+
+
+def case(scope="fmu", when=None, timeout=10.0, fmi=2):
+    """Register a case; ``when(fmu)`` limits it to the FMUs it applies to, of FMI version ``fmi`` (or each of
+    BOTH; for FMI 3.0 the scope "fmu" is "each"); ``timeout`` per FMU it runs for."""
     def register(function):
-        CASES.append((function.__name__, function, scope, when or (lambda fmu: True), timeout))
+        for version in fmi if isinstance(fmi, tuple) else (fmi,):
+            own = "each" if version == 3 and scope == "fmu" else scope
+            CASES.append((function.__name__, function, own, when or (lambda fmu: True), timeout, version))
         return function
     return register
 
@@ -71,10 +86,19 @@ def other_value(variable):
 
 
 class Trial:
-    """What a case works with: its FMU, every loaded FMU of the run, a recording host, a work folder."""
+    """What a case works with: its FMU, the loaded FMUs of its FMI version (``every``: of both), a recording
+    host, a work folder.  FMI 2.0's calls; cases3.Trial3 makes FMI 3.0's."""
 
-    def __init__(self, fmu, fmus, host, work):
+    names, setters, getters = NAMES, _SETTERS, _GETTERS
+    version = 2
+    step_failure = "error"
+    """What a step the model cannot complete answers (FMI 3.0: fmi3Discard, the step undone)."""
+    read_when_instantiated = "refused"
+    """A getter in the state instantiated (FMI 3.0 allows it: the start values)."""
+
+    def __init__(self, fmu, fmus, host, work, every=None):
         self.fmu, self.fmus, self.host, self.work = fmu, fmus, host, work
+        self.every = every or fmus
         self.kind = fmu.kind
 
     def others(self, kind=None):
@@ -86,6 +110,14 @@ class Trial:
     def check(self, condition, what):
         named = what.startswith(("pythonfmu/", "native/"))  # cases over several FMUs name theirs
         return self.host.check(condition, what if named else f"{self.fmu.label}: {what}")
+
+    def state(self, name):
+        """The state as the messages name it (FMI 3.0 says 'Step Mode' for 'step complete')."""
+        return name
+
+    def type_text(self, type_name):
+        """The type as the messages name it, with its article: 'an Integer'."""
+        return f"{'an' if type_name == 'Integer' else 'a'} {type_name}"
 
     def resources_expect(self, pythonfmu_expect):
         """The native kind needs no resources and ignores the location; the pythonfmu kind needs it right."""
@@ -110,7 +142,7 @@ class Trial:
         return self.call("fmi2EnterInitializationMode", c, expect=expect, mentions=mentions, fmu=fmu)
 
     def exit(self, c, expect="ok", mentions=None, fmu=None):
-        return self.call("fmi2ExitInitializationMode", c, expect=expect, mentions=mentions, fmu=fmu)
+        return self.call(self.names["exit_initialization"], c, expect=expect, mentions=mentions, fmu=fmu)
 
     def initialized(self, fmu_type=CS, parameters=None, start=0.0, stop=None, fmu=None, name=b"conformance"):
         """A new instance after fmi2ExitInitializationMode (Co-Simulation: step mode; ME: event mode)."""
@@ -124,7 +156,7 @@ class Trial:
 
     def reinitialize(self, c, fmu=None):
         """fmi2Reset and the initialization again (after an error put the instance into the state 'error')."""
-        self.call("fmi2Reset", c, expect="ok", fmu=fmu)
+        self.reset(c, fmu=fmu)
         self.setup(c, fmu=fmu)
         self.enter(c, fmu=fmu)
         self.exit(c, fmu=fmu)
@@ -133,27 +165,35 @@ class Trial:
         return self.call("fmi2DoStep", c, t, h, 1, expect=expect, mentions=mentions, fmu=fmu)
 
     def terminate(self, c, expect="ok", mentions=None, fmu=None):
-        return self.call("fmi2Terminate", c, expect=expect, mentions=mentions, fmu=fmu)
+        return self.call(self.names["terminate"], c, expect=expect, mentions=mentions, fmu=fmu)
 
     def free(self, c, fmu=None):
-        self.call("fmi2FreeInstance", c, expect="void", fmu=fmu)
+        self.call(self.names["free"], c, expect="void", fmu=fmu)
+
+    def reset(self, c, fmu=None):
+        return self.call(self.names["reset"], c, expect="ok", fmu=fmu)
 
     # ---- values ------------------------------------------------------------------------------
     def variable(self, name, fmu=None):
         return (fmu or self.fmu).variable(name) if isinstance(name, str) else name
 
+    def values_call(self, function, c, references, n, values, expect="ok", mentions=None, fmu=None):
+        """A getter or setter of n values (FMI 3.0 adds nValues)."""
+        return self.call(function, c, references, n, values, expect=expect, mentions=mentions, fmu=fmu)
+
     def set(self, c, name, value, expect="ok", mentions=None, fmu=None):
         variable = self.variable(name, fmu)
-        function, array = _SETTERS[variable.type]
+        function, array = self.setters[variable.type]
         if variable.type == "String" and isinstance(value, str):
             value = value.encode()
-        return self.call(function, c, vrs(variable.vr), 1, array(value), expect=expect, mentions=mentions, fmu=fmu)
+        return self.values_call(function, c, vrs(variable.vr), 1, array(value), expect=expect, mentions=mentions,
+                                fmu=fmu)
 
     def get(self, c, name, expect="ok", fmu=None):
         variable = self.variable(name, fmu)
-        function, buffer = _GETTERS[variable.type]
+        function, buffer = self.getters[variable.type]
         values = buffer(1)
-        self.call(function, c, vrs(variable.vr), 1, values, expect=expect, fmu=fmu)
+        self.values_call(function, c, vrs(variable.vr), 1, values, expect=expect, fmu=fmu)
         value = values[0]
         if variable.type == "String":
             return value.decode() if value is not None else None
@@ -163,33 +203,34 @@ class Trial:
         """The Real values of ``names`` (bit-exact floats)."""
         fmu = fmu or self.fmu
         values = real_buffer(len(names))
-        self.call("fmi2GetReal", c, vrs(*[fmu.vr(n) for n in names]), len(names), values, expect="ok", fmu=fmu)
+        self.values_call(self.getters["Real"][0], c, vrs(*[fmu.vr(n) for n in names]), len(names), values, fmu=fmu)
         return list(values)[:len(names)]
 
     # ---- FMU states --------------------------------------------------------------------------
     def save(self, c, expect="ok", mentions=None, fmu=None, into=None):
         state = into if into is not None else c_void_p()
-        self.call("fmi2GetFMUstate", c, byref(state), expect=expect, mentions=mentions, fmu=fmu)
+        self.call(self.names["save"], c, byref(state), expect=expect, mentions=mentions, fmu=fmu)
         return state
 
     def restore(self, c, state, expect="ok", mentions=None, fmu=None):
         value = state.value if isinstance(state, c_void_p) else state
-        return self.call("fmi2SetFMUstate", c, value, expect=expect, mentions=mentions, fmu=fmu)
+        return self.call(self.names["restore"], c, value, expect=expect, mentions=mentions, fmu=fmu)
 
     def free_state(self, c, state, expect="ok", mentions=None, fmu=None):
-        return self.call("fmi2FreeFMUstate", c, byref(state), expect=expect, mentions=mentions, fmu=fmu)
+        return self.call(self.names["free_state"], c, byref(state), expect=expect, mentions=mentions, fmu=fmu)
 
     def serialize(self, c, state, fmu=None):
         size = c_size_t()
-        self.call("fmi2SerializedFMUstateSize", c, state.value, byref(size), expect="ok", fmu=fmu)
+        self.call(self.names["size"], c, state.value, byref(size), expect="ok", fmu=fmu)
         buffer = byte_buffer(size.value)
-        self.call("fmi2SerializeFMUstate", c, state.value, buffer, size.value, expect="ok", fmu=fmu)
+        self.call(self.names["serialize"], c, state.value, serialized(fmu or self.fmu, buffer), size.value,
+                  expect="ok", fmu=fmu)
         return buffer.raw[:size.value]
 
     def deserialize(self, c, data, expect="ok", mentions=None, fmu=None):
         state = c_void_p()
-        buffer = byte_buffer(data) if data is not None else None
-        self.call("fmi2DeSerializeFMUstate", c, buffer, len(data or b""), byref(state), expect=expect,
+        buffer = serialized(fmu or self.fmu, byte_buffer(data) if data is not None else None)
+        self.call(self.names["deserialize"], c, buffer, len(data or b""), byref(state), expect=expect,
                   mentions=mentions, fmu=fmu)
         return state
 
@@ -197,6 +238,19 @@ class Trial:
         value = c_double()
         self.call("fmi2GetRealStatus", c, LAST_SUCCESSFUL_TIME, byref(value), expect="ok", fmu=fmu)
         return value.value
+
+    # ---- Model Exchange ----------------------------------------------------------------------
+    def update_discrete_states(self, c):
+        """fmi2NewDiscreteStates; whether it reports nothing to iterate."""
+        info = fmi2EventInfo()
+        self.call("fmi2NewDiscreteStates", c, byref(info), expect="ok")
+        return not info.newDiscreteStatesNeeded and not info.terminateSimulation
+
+    def completed_integrator_step(self, c):
+        """fmi2CompletedIntegratorStep; whether it asks for neither an event nor termination."""
+        enter_event, terminate = c_int(7), c_int(7)
+        self.call("fmi2CompletedIntegratorStep", c, 1, byref(enter_event), byref(terminate), expect="ok")
+        return not enter_event.value and not terminate.value
 
     # ---- a run with inputs -------------------------------------------------------------------
     def drive(self, c, n, h=2e-3, t0=0.0, offset=0.0, fmu=None):
@@ -208,8 +262,8 @@ class Trial:
         for k in range(n):
             if inputs:
                 values = [0.01 * math.sin(0.3 * k + i) + offset for i in range(len(inputs))]
-                self.call("fmi2SetReal", c, vrs(*[v.vr for v in inputs]), len(inputs), reals(*values),
-                          expect="ok", fmu=fmu)
+                self.values_call(self.setters["Real"][0], c, vrs(*[v.vr for v in inputs]), len(inputs),
+                                 reals(*values), fmu=fmu)
             self.step(c, t0 + k * h, h, fmu=fmu)
             rows.append(self.reals(c, outputs, fmu=fmu))
         return rows
@@ -328,15 +382,16 @@ def instantiate_with_invalid_arguments(t):
     t.free(t.instantiate(callbacks=byref(t.host.make_callbacks(logger=False)), expect="silent-null"))
 
 
-@case()
+@case(fmi=BOTH)
 def instance_name_with_percent_signs_and_long(t):
-    """The name reaches the importer's logger inside messages: printf directives in it must stay text."""
-    for name in (b"%s%n%p%%", "Flügel".encode(), b"x" * 5000):
+    """The name reaches the importer's logger inside messages: printf directives in it must stay text, and
+    '#' (FMI 3.0 doubles it: '#<value reference>#' names a variable) comes back as given."""
+    for name in (b"%s%n%p%%", b"#0# ## %d#", "Flügel".encode(), b"x" * 5000):
         c = t.instantiate(name=name)
-        t.step(c, 0.0, 1e-3, expect="refused", mentions="instantiated")
+        t.step(c, 0.0, 1e-3, expect="refused", mentions=t.state("instantiated"))
         text = t.host.messages[-1][2]
         shown = name.decode()[:300]  # a long name is shortened to its first 300 characters and "..."
-        t.check(f"'{shown}" in text and text.endswith("not allowed in state 'instantiated'"),
+        t.check(f"'{shown}" in text and text.endswith(f"not allowed in state '{t.state('instantiated')}'"),
                 f"the message names the instance as given: {text[:120]!r}")
         t.free(c)
 
@@ -361,29 +416,30 @@ def instantiate_visible_logging_and_same_name_twice(t):
 # ==== 2. bounded work per call ================================================================
 
 
-@case()
+@case(fmi=BOTH)
 def huge_steps_finish_at_once(t):
     """1e9 s and 1e300 s steps: the plant would need 1e13 RK4 substeps and refuses; the others just step,
-    but a PID's outputs after a 1e300 s step overflow (its extrapolation has h^2): an error naming them."""
+    but a PID's outputs after a 1e300 s step overflow (its extrapolation has h^2): an error naming them
+    (FMI 3.0: fmi3Discard, the step undone)."""
     for h in (1e9, 1e300):
         c = t.initialized()
         if is_plant(t.fmu):
-            t.step(c, 0.0, h, expect="error", mentions="substeps")
+            t.step(c, 0.0, h, expect=t.step_failure, mentions="substeps")
         elif t.fmu.name == "PidController" and h == 1e300:
-            t.step(c, 0.0, h, expect="error", mentions="is not finite at t = 1e+300 s")
+            t.step(c, 0.0, h, expect=t.step_failure, mentions="is not finite at t = 1e+300 s")
         else:
             t.step(c, 0.0, h)
             t.step(c, h, 2e-3)
         t.free(c)
 
 
-@case(when=is_plant)
+@case(when=is_plant, fmi=BOTH)
 def max_substep_tiny_invalid_or_late(t):
     """Tiny but valid before initialization: the step is refused (bounded work); invalid: refused when set;
     after initialization: refused (a fixed parameter)."""
     for tiny in (1e-300, 2.2250738585072014e-308, 1e-12):
         c = t.initialized(parameters={"max_substep": tiny})
-        t.step(c, 0.0, 2e-3, expect="error", mentions="substeps")
+        t.step(c, 0.0, 2e-3, expect=t.step_failure, mentions="substeps")
         t.free(c)
     c = t.instantiate()  # subnormal: below the declared min, the smallest normal double
     t.set(c, "max_substep", 5e-324, expect="refused", mentions="smallest normal double")
@@ -396,14 +452,14 @@ def max_substep_tiny_invalid_or_late(t):
     for value in (0.0, -1e-4, math.nan, math.inf, -math.inf):
         t.set(c, "max_substep", value, expect="refused", mentions="max_substep")
         t.check(t.get(c, "max_substep") == 1e-4, f"max_substep = {value} refused, 1e-4 kept")
-        t.call("fmi2Reset", c, expect="ok")
+        t.reset(c)
     t.free(c)
 
 
 # ==== 3. FMU states: freeing, foreign pointers ================================================
 
 
-@case()
+@case(fmi=BOTH)
 def free_fmu_state_twice(t):
     """Through the same variable (NULL after the first: a no-op), through a stale copy (refused); states still
     held are released with their instance."""
@@ -422,7 +478,7 @@ def free_fmu_state_twice(t):
     t.free(c)  # with three live states
 
 
-@case()
+@case(fmi=BOTH)
 def set_fmu_state_with_foreign_pointers(t):
     c, other = t.initialized(), t.initialized(name=b"other")
     garbage = byte_buffer(256)
@@ -433,9 +489,9 @@ def set_fmu_state_with_foreign_pointers(t):
     for pointer in (address_of(garbage), 1, foreign.value, freed_value):
         t.restore(c, pointer, expect="refused", mentions="handed out")
     t.restore(c, None, expect="refused", mentions="NULL")
-    t.call("fmi2GetFMUstate", c, None, expect="refused", mentions="NULL")
+    t.call(t.names["save"], c, None, expect="refused", mentions="NULL")
     t.save(c, into=c_void_p(address_of(garbage)), expect="refused", mentions="handed out")
-    t.call("fmi2FreeFMUstate", c, None, expect="refused", mentions="NULL")
+    t.call(t.names["free_state"], c, None, expect="refused", mentions="NULL")
     t.free_state(c, c_void_p(address_of(garbage)), expect="refused", mentions="handed out")
     t.free_state(c, c_void_p(foreign.value), expect="refused", mentions="handed out")
     state = t.save(other)
@@ -444,7 +500,7 @@ def set_fmu_state_with_foreign_pointers(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def get_fmu_state_into_a_handed_out_state_updates_it(t):
     c = t.initialized()
     t.drive(c, 3)
@@ -459,7 +515,7 @@ def get_fmu_state_into_a_handed_out_state_updates_it(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def a_state_saved_before_initialization_restores_the_life_cycle_state(t):
     c = t.instantiate()
     state = t.save(c)
@@ -468,7 +524,7 @@ def a_state_saved_before_initialization_restores_the_life_cycle_state(t):
     t.exit(c)
     t.step(c, 0.0, 2e-3)
     t.restore(c, state)
-    t.step(c, 0.0, 2e-3, expect="refused", mentions="instantiated")
+    t.step(c, 0.0, 2e-3, expect="refused", mentions=t.state("instantiated"))
     t.restore(c, state)
     t.setup(c)
     t.enter(c)
@@ -481,7 +537,7 @@ def a_state_saved_before_initialization_restores_the_life_cycle_state(t):
 # ==== 4. calls the standard does not allow ====================================================
 
 
-@case()
+@case(fmi=BOTH)
 def set_parameters_after_initialization(t):
     c = t.initialized()
     for variable in t.fmu.of("parameter"):
@@ -490,12 +546,12 @@ def set_parameters_after_initialization(t):
         t.reinitialize(c)
     for variable in t.fmu.of("parameter"):
         t.terminate(c)
-        t.set(c, variable, other_value(variable), expect="refused", mentions="terminated")
+        t.set(c, variable, other_value(variable), expect="refused", mentions=t.state("terminated"))
         t.reinitialize(c)
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def parameters_and_inputs_are_settable_before_initialization(t):
     c = t.instantiate()
     for variable in t.fmu.of("parameter") + t.fmu.of("input"):
@@ -511,7 +567,7 @@ def parameters_and_inputs_are_settable_before_initialization(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def set_outputs_and_locals_in_every_state(t):
     c = t.instantiate()
     targets = t.fmu.of("output") + t.fmu.of("local")
@@ -527,9 +583,9 @@ def set_outputs_and_locals_in_every_state(t):
             if stage == "step complete":
                 t.check(t.reals(c, [v.name for v in targets]) == before, f"{variable.name} is not overwritten")
             if stage == "instantiated":
-                t.call("fmi2Reset", c, expect="ok")
+                t.reset(c)
             elif stage == "initialization mode":
-                t.call("fmi2Reset", c, expect="ok")
+                t.reset(c)
                 t.enter(c)
             else:
                 t.reinitialize(c)
@@ -537,7 +593,7 @@ def set_outputs_and_locals_in_every_state(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def do_step_with_invalid_arguments(t):
     """A start that is not the last end (back, ahead, NaN, inf, off by 1e-6 relative); a step 0, < 0, NaN, inf."""
     c = t.initialized()
@@ -552,7 +608,7 @@ def do_step_with_invalid_arguments(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def do_step_within_rounding_and_up_to_the_stop_time(t):
     """A master's k * h is not the FMU's running sum: within 1e-9 relative it is the same point; a step may end
     at stopTime (within rounding), not beyond."""
@@ -570,20 +626,20 @@ def do_step_within_rounding_and_up_to_the_stop_time(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def do_step_outside_step_mode(t):
     c = t.instantiate()
-    t.step(c, 0.0, 2e-3, expect="refused", mentions="instantiated")
-    t.call("fmi2Reset", c, expect="ok")
+    t.step(c, 0.0, 2e-3, expect="refused", mentions=t.state("instantiated"))
+    t.reset(c)
     t.enter(c)
-    t.step(c, 0.0, 2e-3, expect="refused", mentions="initialization mode")
-    t.call("fmi2Reset", c, expect="ok")
+    t.step(c, 0.0, 2e-3, expect="refused", mentions=t.state("initialization mode"))
+    t.reset(c)
     t.setup(c)
     t.enter(c)
     t.exit(c)
     t.step(c, 0.0, 2e-3)
     t.terminate(c)
-    t.step(c, 2e-3, 2e-3, expect="refused", mentions="terminated")
+    t.step(c, 2e-3, 2e-3, expect="refused", mentions=t.state("terminated"))
     t.step(c, 4e-3, 2e-3, expect="refused", mentions="error")
     t.free(c)
 
@@ -617,33 +673,33 @@ def setup_experiment_with_invalid_times_or_late(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def life_cycle_out_of_order(t):
     c = t.instantiate()
-    t.call("fmi2GetReal", c, vrs(0), 1, real_buffer(1), expect="refused", mentions="instantiated")
-    t.call("fmi2Reset", c, expect="ok")
-    t.exit(c, expect="refused", mentions="instantiated")        # exit without enter
-    t.call("fmi2Reset", c, expect="ok")
-    t.terminate(c, expect="refused", mentions="instantiated")   # terminate before initialization
-    t.call("fmi2Reset", c, expect="ok")
+    t.get(c, t.fmu.variables[0], expect=t.read_when_instantiated)
+    t.reset(c)
+    t.exit(c, expect="refused", mentions=t.state("instantiated"))        # exit without enter
+    t.reset(c)
+    t.terminate(c, expect="refused", mentions=t.state("instantiated"))   # terminate before initialization
+    t.reset(c)
     t.enter(c)
-    t.enter(c, expect="refused", mentions="initialization mode")  # enter twice
-    t.call("fmi2Reset", c, expect="ok")
+    t.enter(c, expect="refused", mentions=t.state("initialization mode"))  # enter twice
+    t.reset(c)
     t.enter(c)
-    t.terminate(c, expect="refused", mentions="initialization mode")
-    t.call("fmi2Reset", c, expect="ok")
+    t.terminate(c, expect="refused", mentions=t.state("initialization mode"))
+    t.reset(c)
     t.enter(c)
     t.exit(c)
-    t.exit(c, expect="refused", mentions="step complete")      # exit twice would re-initialise
-    t.call("fmi2Reset", c, expect="ok")
+    t.exit(c, expect="refused", mentions=t.state("step complete"))      # exit twice would re-initialise
+    t.reset(c)
     t.enter(c)
     t.exit(c)
     t.terminate(c)
-    t.terminate(c, expect="refused", mentions="terminated")    # terminate twice
+    t.terminate(c, expect="refused", mentions=t.state("terminated"))    # terminate twice
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def what_the_states_terminated_and_error_allow(t):
     c = t.initialized()
     t.drive(c, 3)
@@ -652,12 +708,12 @@ def what_the_states_terminated_and_error_allow(t):
     t.reals(c, outputs)
     state = t.save(c)
     t.serialize(c, state)
-    t.call("fmi2SetDebugLogging", c, 0, 0, None, expect="ok")
+    t.call(t.names["logging"], c, 1, 0, None, expect="ok")
     inputs = t.fmu.of("input")
     if inputs:
-        t.set(c, inputs[0], other_value(inputs[0]), expect="refused", mentions="terminated")
+        t.set(c, inputs[0], other_value(inputs[0]), expect="refused", mentions=t.state("terminated"))
     t.restore(c, state)
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.setup(c)
     t.enter(c)
     t.exit(c)
@@ -673,17 +729,19 @@ def what_the_state_error_allows(t):
     t.step(c, 1.0, 2e-3, expect="refused")  # -> error
     outputs = [v.name for v in t.fmu.of("output", "Real")]
     t.reals(c, outputs)
-    t.call("fmi2SetDebugLogging", c, 1, 0, None, expect="ok")
-    t.call("fmi2SetDebugLogging", c, 0, 0, None, expect="ok")
+    t.call(t.names["logging"], c, 1, 0, None, expect="ok")
+    t.call(t.names["logging"], c, 0, 0, None, expect="ok")
+    t.call(t.names["logging"], c, 1, 0, None, expect="ok")  # on again: FMI 3.0 must say why the next calls fail
     t.last_time(c)
     state = t.save(c)
     t.serialize(c, state)
     for refused in (lambda: t.step(c, 4e-3, 2e-3, expect="refused", mentions="error"),
                     lambda: t.terminate(c, expect="refused", mentions="error"),
                     lambda: t.enter(c, expect="refused", mentions="error"),
-                    lambda: t.exit(c, expect="refused", mentions="error"),
-                    lambda: t.setup(c, expect="refused", mentions="error")):
+                    lambda: t.exit(c, expect="refused", mentions="error")):
         refused()
+    if t.version == 2:  # FMI 3.0 has no fmi2SetupExperiment: fmi3EnterInitializationMode takes the experiment
+        t.setup(c, expect="refused", mentions="error")
     inputs = t.fmu.of("input")
     if inputs:
         t.set(c, inputs[0], 0.0, expect="refused", mentions="error")
@@ -694,31 +752,31 @@ def what_the_state_error_allows(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def reset_from_every_state(t):
     c = t.instantiate()
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.enter(c)
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.enter(c)
     t.exit(c)
     t.drive(c, 2)
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.enter(c)
     t.exit(c)
     t.terminate(c)
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.enter(c)
     t.exit(c)
     t.step(c, 7.0, 2e-3, expect="refused")
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.enter(c)
     t.exit(c)
     t.drive(c, 2)
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def set_fmu_state_of_another_model_or_kind(t):
     c = t.initialized()
     foreign = [f for f in t.fmus if f is not t.fmu and (f.kind == t.kind or f.name == t.fmu.name)]
@@ -734,47 +792,50 @@ def set_fmu_state_of_another_model_or_kind(t):
 # ==== 5. errors that must not be fatal ========================================================
 
 
-@case()
+@case(fmi=BOTH)
 def value_references_unknown_or_of_another_type(t):
     c = t.initialized()
     n = len(t.fmu.variables)
-    for vr in (n, n + 1000, 0xFFFFFFFF):
-        for type_name, (function, buffer) in _GETTERS.items():
-            t.call(function, c, vrs(vr), 1, buffer(1), expect="refused", mentions="unknown value reference")
-        for type_name, (function, array) in _SETTERS.items():
+    for vr in (n, n + 1000, 0xFFFFFFFF):  # FMI 3.0: n - 1 is time, the last value reference
+        for type_name, (function, buffer) in t.getters.items():
+            t.values_call(function, c, vrs(vr), 1, buffer(1), expect="refused", mentions="unknown value reference")
+        for type_name, (function, array) in t.setters.items():
             t.reinitialize(c)  # setters are not allowed in the state 'error' the getter left
             value = b"z2" if type_name == "String" else 0
-            t.call(function, c, vrs(vr), 1, array(value), expect="refused", mentions="unknown value reference")
+            t.values_call(function, c, vrs(vr), 1, array(value), expect="refused",
+                          mentions="unknown value reference")
         t.reinitialize(c)
     types = {v.type: v for v in reversed(t.fmu.variables)}  # one variable of each type the FMU has
     for type_name, variable in types.items():
-        for other, (function, buffer) in _GETTERS.items():
+        for other, (function, buffer) in t.getters.items():
             if other != type_name:
-                t.call(function, c, vrs(variable.vr), 1, buffer(1), expect="refused", mentions=f"not a {other}")
-        for other, (function, array) in _SETTERS.items():
+                t.values_call(function, c, vrs(variable.vr), 1, buffer(1), expect="refused",
+                              mentions=f"not {t.type_text(other)}")
+        for other, (function, array) in t.setters.items():
             if other != type_name:
                 t.reinitialize(c)
-                t.call(function, c, vrs(variable.vr), 1, array(b"z2" if other == "String" else 0),
-                       expect="refused", mentions=f"not a {other}")
+                t.values_call(function, c, vrs(variable.vr), 1, array(b"z2" if other == "String" else 0),
+                              expect="refused", mentions=f"not {t.type_text(other)}")
         t.reinitialize(c)
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def invalid_utf8_and_null_strings(t):
     c = t.instantiate()
     strings_ = t.fmu.of("parameter", "String")
     target = strings_[0] if strings_ else t.fmu.variables[0]
     mentions = "UTF-8" if strings_ else "not a String"
+    set_string = t.setters["String"][0]
     for text in (b"\xff\xfe", b"z2\xc3", b"\xed\xa0\x80", None):
-        t.call("fmi2SetString", c, vrs(target.vr), 1, strings(text), expect="refused",
-               mentions=mentions if text is not None else "NULL" if strings_ else mentions)
+        t.values_call(set_string, c, vrs(target.vr), 1, strings(text), expect="refused",
+                      mentions=mentions if text is not None else "NULL" if strings_ else mentions)
         if strings_:  # readable in the state 'error': the refused string was not taken
             t.check(t.get(c, target) == target.start, f"{target.name} keeps {target.start!r}")
-        t.call("fmi2Reset", c, expect="ok")
-    if strings_:  # printf directives in a refused value stay text in the message
-        t.call("fmi2SetString", c, vrs(target.vr), 1, strings(b"%s%n%%"), expect="refused",
-               mentions=f"{target.name} = '%s%n%%' must be one of")
+        t.reset(c)
+    if strings_:  # printf directives (and FMI 3.0's '#') in a refused value stay text in the message
+        t.values_call(set_string, c, vrs(target.vr), 1, strings(b"%s%n%%#1#"), expect="refused",
+                      mentions=f"{target.name} = '%s%n%%#1#' must be one of")
     t.free(c)
 
 
@@ -788,15 +849,16 @@ def _damaged(data, rng):
             "the header only": bytes(wrong_length[:40])}
 
 
-@case()
+@case(fmi=BOTH)
 def deserialize_damaged_random_empty_or_json_bytes(t):
     c = t.initialized()
     t.drive(c, 3)
     data = t.serialize(c, t.save(c))
     for what, bad in _damaged(data, random.Random(11)).items():
-        t.deserialize(c, bad, expect="refused", mentions="fmi2DeSerializeFMUstate")
+        t.deserialize(c, bad, expect="refused", mentions=t.names["deserialize"])
     t.deserialize(c, None, expect="refused", mentions="NULL")
-    t.call("fmi2DeSerializeFMUstate", c, byte_buffer(data), len(data), None, expect="refused", mentions="NULL")
+    t.call(t.names["deserialize"], c, serialized(t.fmu, byte_buffer(data)), len(data), None, expect="refused",
+           mentions="NULL")
     good = t.deserialize(c, data)  # allowed in the state 'error'; restoring it leaves that state
     t.restore(c, good)
     t.check(t.last_time(c) == 6e-3, "the deserialized state is at t = 0.006 s")
@@ -807,72 +869,76 @@ def deserialize_damaged_random_empty_or_json_bytes(t):
 def serialize_with_null_or_short_arguments(t):
     c = t.initialized()
     state = t.save(c)
-    size = c_size_t()
-    t.call("fmi2SerializedFMUstateSize", c, None, byref(size), expect="refused", mentions="handed out")
-    t.call("fmi2SerializedFMUstateSize", c, state.value, None, expect="refused", mentions="size")
-    t.call("fmi2SerializedFMUstateSize", c, state.value, byref(size), expect="ok")
-    t.call("fmi2SerializeFMUstate", c, None, byte_buffer(size.value), size.value, expect="refused")
-    t.call("fmi2SerializeFMUstate", c, state.value, None, size.value, expect="refused", mentions="NULL")
-    t.call("fmi2SerializeFMUstate", c, state.value, byte_buffer(size.value), size.value - 1,
-           expect="refused", mentions="less than")
-    t.call("fmi2SerializeFMUstate", c, address_of(byte_buffer(8)), byte_buffer(size.value), size.value,
-           expect="refused", mentions="handed out")
+    size, size_of, serialize = c_size_t(), t.names["size"], t.names["serialize"]
+    t.call(size_of, c, None, byref(size), expect="refused", mentions="handed out")
+    t.call(size_of, c, state.value, None, expect="refused", mentions="size")
+    t.call(size_of, c, state.value, byref(size), expect="ok")
+    buffer = serialized(t.fmu, byte_buffer(size.value))
+    t.call(serialize, c, None, buffer, size.value, expect="refused")
+    t.call(serialize, c, state.value, None, size.value, expect="refused", mentions="NULL")
+    t.call(serialize, c, state.value, buffer, size.value - 1, expect="refused", mentions="less than")
+    t.call(serialize, c, address_of(byte_buffer(8)), buffer, size.value, expect="refused", mentions="handed out")
     t.free(c)
 
 
 # ==== every function: NULL and foreign instances, pointers ==================================
 
-_INSTANCE_CALLS = {
-    # function: the arguments after the instance
-    "fmi2SetDebugLogging": (0, 0, None), "fmi2SetupExperiment": (0, 0.0, 0.0, 0, 0.0),
-    "fmi2EnterInitializationMode": (), "fmi2ExitInitializationMode": (), "fmi2Terminate": (), "fmi2Reset": (),
-    "fmi2GetReal": (None, 0, None), "fmi2GetInteger": (None, 0, None), "fmi2GetBoolean": (None, 0, None),
-    "fmi2GetString": (None, 0, None), "fmi2SetReal": (None, 0, None), "fmi2SetInteger": (None, 0, None),
-    "fmi2SetBoolean": (None, 0, None), "fmi2SetString": (None, 0, None), "fmi2GetFMUstate": (None,),
-    "fmi2SetFMUstate": (None,), "fmi2FreeFMUstate": (None,), "fmi2SerializedFMUstateSize": (None, None),
-    "fmi2SerializeFMUstate": (None, None, 0), "fmi2DeSerializeFMUstate": (None, 0, None),
-    "fmi2GetDirectionalDerivative": (None, 0, None, 0, None, None),
-    "fmi2SetRealInputDerivatives": (None, 0, None, None), "fmi2GetRealOutputDerivatives": (None, 0, None, None),
-    "fmi2DoStep": (0.0, 1e-3, 1), "fmi2CancelStep": (), "fmi2GetStatus": (0, None),
-    "fmi2GetRealStatus": (2, None), "fmi2GetIntegerStatus": (0, None), "fmi2GetBooleanStatus": (3, None),
-    "fmi2GetStringStatus": (1, None), "fmi2EnterEventMode": (), "fmi2NewDiscreteStates": (None,),
-    "fmi2EnterContinuousTimeMode": (), "fmi2CompletedIntegratorStep": (1, None, None), "fmi2SetTime": (0.0,),
-    "fmi2SetContinuousStates": (None, 0), "fmi2GetDerivatives": (None, 0), "fmi2GetEventIndicators": (None, 0),
-    "fmi2GetContinuousStates": (None, 0), "fmi2GetNominalsOfContinuousStates": (None, 0),
-}
+NOT_ON_AN_INSTANCE = {"fmi2Instantiate", "fmi2GetVersion", "fmi2GetTypesPlatform", "fmi2FreeInstance",
+                      "fmi3GetVersion", "fmi3InstantiateCoSimulation", "fmi3InstantiateModelExchange",
+                      "fmi3InstantiateScheduledExecution", "fmi3FreeInstance"}
 
 
-@case()
+def _nothing(argtype):
+    """A zero or NULL of a ctypes argument type."""
+    if argtype in (c_void_p, c_char_p) or issubclass(argtype, ctypes._Pointer):
+        return None
+    return 0.0 if argtype in (c_double, ctypes.c_float) else 0
+
+
+def declared_functions(version):
+    """The functions the standard's header fmi{version}Functions.h declares (fmpy's copy)."""
+    text = (fmi_headers() / f"fmi{version}Functions.h").read_text()
+    return set(re.findall(rf"FMI{version}_Export\s+\w+\s+(fmi{version}\w+);", text))
+
+
+def instance_calls(fmu):
+    """Every function of the FMU that takes an instance, with zeros and NULLs as its other arguments
+    (fmpy's argument types of the standard's functions)."""
+    return {name: tuple(_nothing(argtype) for argtype in function.argtypes[1:])
+            for name, function in sorted(fmu.functions.items()) if name not in NOT_ON_AN_INSTANCE}
+
+
+@case(fmi=BOTH)
 def every_function_with_a_null_foreign_or_freed_instance(t):
     garbage = byte_buffer(4096)
     freed = t.instantiate()
     t.free(freed)
+    calls = instance_calls(t.fmu)
+    declared = declared_functions(t.version) - NOT_ON_AN_INSTANCE
+    t.check(set(calls) == declared and len(declared) > 30, f"every function of the standard's header that takes an "
+                                                           f"instance is called: {sorted(set(calls) ^ declared)}")
     for instance in (None, address_of(garbage), freed):
-        for function, arguments in _INSTANCE_CALLS.items():
+        for function, arguments in calls.items():
             t.call(function, instance, *arguments, expect="silent-error")
-        t.call("fmi2FreeInstance", instance, expect="void")
+        t.call(t.names["free"], instance, expect="void")
     t.check(garbage.raw == b"\0" * 4096, "the foreign memory was not written")
 
 
-@case()
+@case(fmi=BOTH)
 def every_function_with_null_or_short_arguments(t):
     c = t.initialized()
     n = len(t.fmu.variables)
     calls = []
-    for type_name in _GETTERS:
-        for function, buffer in (_GETTERS[type_name], (_SETTERS[type_name][0], _GETTERS[type_name][1])):
+    for type_name in t.getters:
+        for function, buffer in (t.getters[type_name], (t.setters[type_name][0], t.getters[type_name][1])):
             calls += [(function, (None, 1, buffer(1))), (function, (vrs(0), 1, None))]
     for function, arguments in calls:
-        t.call(function, c, *arguments, expect="refused", mentions="NULL")
+        t.values_call(function, c, *arguments, expect="refused", mentions="NULL")
         t.reinitialize(c)
-    for function in ("fmi2GetReal", "fmi2SetReal", "fmi2GetString", "fmi2SetBoolean"):
-        t.call(function, c, None, 0, None, expect="ok")  # nothing to do: nvr = 0 reads no array
-    t.call("fmi2SetDebugLogging", c, 1, 2, None, expect="refused", mentions="categories")
-    t.call("fmi2SetDebugLogging", c, 1, 2, strings(b"logAll", None), expect="refused", mentions="categories")
-    t.reinitialize(c)
-    t.call("fmi2GetStatus", c, DO_STEP_STATUS, None, expect="refused", mentions="NULL")
-    t.reinitialize(c)
-    t.call("fmi2GetRealStatus", c, LAST_SUCCESSFUL_TIME, None, expect="refused", mentions="NULL")
+    for function in (t.getters["Real"][0], t.setters["Real"][0], t.getters["String"][0], t.setters["Boolean"][0]):
+        t.values_call(function, c, None, 0, None, expect="ok")  # nothing to do: nvr = 0 reads no array
+    t.call(t.names["logging"], c, 1, 2, None, expect="refused", mentions="categories")
+    t.call(t.names["logging"], c, 1, 2, strings(b"logAll", None), expect="refused", mentions="categories")
     t.check(n > 0, "the FMU has variables")
     t.free(c)
     serialize_with_null_or_short_arguments(t)
@@ -900,6 +966,10 @@ def status_queries(t):
         t.call("fmi2GetStatus", c, kind, byref(status), expect="refused", mentions="fmi2StatusKind")
         t.call("fmi2GetRealStatus", c, kind, byref(value), expect="refused", mentions="fmi2StatusKind")
     t.check(t.last_time(c) == 6e-3, "fmi2GetRealStatus works in the state 'error' too")
+    t.reinitialize(c)
+    t.call("fmi2GetStatus", c, DO_STEP_STATUS, None, expect="refused", mentions="NULL")
+    t.reinitialize(c)
+    t.call("fmi2GetRealStatus", c, LAST_SUCCESSFUL_TIME, None, expect="refused", mentions="NULL")
     t.free(c)
 
 
@@ -926,15 +996,15 @@ def functions_the_fmu_does_not_provide(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def debug_logging_categories(t):
     c = t.instantiate()
     known = strings(b"logStatusWarning", b"logStatusDiscard", b"logStatusError", b"logStatusFatal", b"logAll")
-    t.call("fmi2SetDebugLogging", c, 1, 5, known, expect="ok")
-    t.call("fmi2SetDebugLogging", c, 1, 2, strings(b"logAll", b"noSuchCategory"), expect="warning",
-           mentions="noSuchCategory")
-    t.call("fmi2SetDebugLogging", c, 1, 1, strings(b"\xff\xfe"), expect="warning", mentions="not UTF-8")
-    t.call("fmi2SetDebugLogging", c, 0, 0, None, expect="ok")
+    logging = t.names["logging"]
+    t.call(logging, c, 1, 5, known, expect="ok")
+    t.call(logging, c, 1, 2, strings(b"logAll", b"noSuchCategory"), expect="warning", mentions="noSuchCategory")
+    t.call(logging, c, 1, 1, strings(b"\xff\xfe"), expect="warning", mentions="not UTF-8")
+    t.call(logging, c, 0, 0, None, expect="ok")
     t.setup(c)
     t.enter(c)
     t.exit(c)
@@ -945,17 +1015,18 @@ def debug_logging_categories(t):
 # ==== what is right and must stay right ========================================================
 
 
-@case()
+@case(fmi=BOTH)
 def rejected_non_finite_values_keep_the_old_value(t):
     c = t.instantiate()
     reals_ = t.fmu.of("parameter", "Real") + t.fmu.of("input", "Real")
     for variable in reals_:
         for bad in (math.nan, math.inf, -math.inf):
             t.set(c, variable, bad, expect="refused", mentions=variable.name)
-            t.call("fmi2Reset", c, expect="ok")
+            t.reset(c)
     first, second = reals_[0], reals_[-1]
-    t.call("fmi2SetReal", c, vrs(first.vr, second.vr), 2, reals(other_value(first), math.nan), expect="refused")
-    t.call("fmi2Reset", c, expect="ok")
+    t.values_call(t.setters["Real"][0], c, vrs(first.vr, second.vr), 2, reals(other_value(first), math.nan),
+                  expect="refused")
+    t.reset(c)
     t.enter(c)
     for variable in reals_:
         t.check(t.get(c, variable) == variable.start, f"{variable.name} still {variable.start!r}")
@@ -968,11 +1039,11 @@ def rejected_non_finite_values_keep_the_old_value(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def reset_reproduces_a_fresh_instance_bit_exactly(t):
     c = t.initialized()
     first = t.drive(c, 40)
-    t.call("fmi2Reset", c, expect="ok")
+    t.reset(c)
     t.setup(c)
     t.enter(c)
     t.exit(c)
@@ -986,7 +1057,7 @@ def reset_reproduces_a_fresh_instance_bit_exactly(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def restoring_a_state_repeats_the_run(t):
     c = t.initialized()
     t.drive(c, 10)
@@ -1003,7 +1074,7 @@ def restoring_a_state_repeats_the_run(t):
     t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def instantiate_again_after_every_instance_was_freed(t):
     """The pythonfmu kind finalizes pythonfmu's interpreter state with the last instance; a new one starts it."""
     for _ in range(3):
@@ -1012,7 +1083,7 @@ def instantiate_again_after_every_instance_was_freed(t):
         t.free(c)
 
 
-@case()
+@case(fmi=BOTH)
 def exit_with_live_instances_and_states(t):
     stepped = t.initialized(name=b"stepped")
     t.drive(stepped, 5)
@@ -1026,7 +1097,7 @@ def exit_with_live_instances_and_states(t):
     # no fmi2FreeInstance: the process exits with four live instances and two live states
 
 
-@case(scope="kind", timeout=30.0)
+@case(scope="kind", timeout=30.0, fmi=BOTH)
 def many_instances_of_every_fmu_in_one_process(t):
     """Eight instances of each FMU of the kind, stepped interleaved: each gives the run it gives alone."""
     alone = {}
@@ -1045,40 +1116,55 @@ def many_instances_of_every_fmu_in_one_process(t):
         t.free(c, fmu=fmu)
 
 
-def _raw_run(fmu, callbacks, steps, name):
+def raw_instantiation(fmu, host, name):
+    """(the function, its arguments) of a Co-Simulation instantiation of either version."""
+    if fmu.version == 2:
+        return "fmi2Instantiate", (name, CS, fmu.guid.encode(), fmu.resource_uri.encode(), byref(host.callbacks), 0,
+                                   0)
+    return "fmi3InstantiateCoSimulation", fmi3_instantiation_arguments(fmu, host, "fmi3InstantiateCoSimulation",
+                                                                       name, fmu.guid.encode())
+
+
+def _raw_run(fmu, host, steps, name):
     """A run through the raw functions only (threads: no recording host); its statuses and outputs."""
-    f = fmu.functions
-    statuses = []
-    c = f["fmi2Instantiate"](name, CS, fmu.guid.encode(), fmu.resource_uri.encode(), byref(callbacks), 0, 0)
+    f, three = fmu.functions, fmu.version == 3
+    n_values = (lambda n: (n,)) if three else (lambda n: ())  # FMI 3.0's getters and setters take nValues
+    flags = [byref(c_bool()) for _ in range(3)] + [byref(c_double())]
+    function, arguments = raw_instantiation(fmu, host, name)
+    c = f[function](*arguments)
     if not c:
         return ["NULL"], []
-    statuses += [f["fmi2SetupExperiment"](c, 0, 0.0, 0.0, 0, 0.0), f["fmi2EnterInitializationMode"](c),
-                 f["fmi2ExitInitializationMode"](c)]
+    statuses = [f["fmi3EnterInitializationMode"](c, False, 0.0, 0.0, False, 0.0)] if three else \
+        [f["fmi2SetupExperiment"](c, 0, 0.0, 0.0, 0, 0.0), f["fmi2EnterInitializationMode"](c)]
+    statuses.append(f[f"fmi{fmu.version}ExitInitializationMode"](c))
     inputs = [v.vr for v in fmu.of("input", "Real")]
     outputs = [v.vr for v in fmu.of("output", "Real")]
     rows = []
     for k in range(steps):
         if inputs:
             values = [0.01 * math.sin(0.3 * k + i) for i in range(len(inputs))]
-            statuses.append(f["fmi2SetReal"](c, vrs(*inputs), len(inputs), reals(*values)))
-        statuses.append(f["fmi2DoStep"](c, k * 2e-3, 2e-3, 1))
+            statuses.append(f["fmi3SetFloat64" if three else "fmi2SetReal"](c, vrs(*inputs), len(inputs),
+                                                                            reals(*values), *n_values(len(inputs))))
+        statuses.append(f["fmi3DoStep"](c, k * 2e-3, 2e-3, True, *flags) if three else
+                        f["fmi2DoStep"](c, k * 2e-3, 2e-3, 1))
         values = real_buffer(len(outputs))
-        statuses.append(f["fmi2GetReal"](c, vrs(*outputs), len(outputs), values))
+        statuses.append(f["fmi3GetFloat64" if three else "fmi2GetReal"](c, vrs(*outputs), len(outputs), values,
+                                                                        *n_values(len(outputs))))
         rows.append(list(values)[:len(outputs)])
-    f["fmi2FreeInstance"](c)
+    f[f"fmi{fmu.version}FreeInstance"](c)
     return statuses, rows
 
 
-@case(scope="kind", timeout=30.0)
+@case(scope="kind", timeout=30.0, fmi=BOTH)
 def one_instance_per_thread(t):
     """Every FMU of the kind in its own thread, twice over, at once, the first instances of the process:
     each run as the sequential one after it."""
-    hosts = [Host(Quiet()) for _ in range(2 * len(t.fmus))]
+    hosts = [Host(Quiet(), t.version) for _ in range(2 * len(t.fmus))]
     jobs = [(fmu, hosts[2 * i + j]) for i, fmu in enumerate(t.fmus) for j in range(2)]
     results = [None] * len(jobs)
 
     def work(index, fmu, host):
-        results[index] = _raw_run(fmu, host.callbacks, 100, f"thread{index}".encode())
+        results[index] = _raw_run(fmu, host, 100, f"thread{index}".encode())
 
     threads = [threading.Thread(target=work, args=(i, fmu, host)) for i, (fmu, host) in enumerate(jobs)]
     for thread in threads:
@@ -1087,7 +1173,7 @@ def one_instance_per_thread(t):
         thread.join(20.0)
     t.check(not any(thread.is_alive() for thread in threads), "every thread finished")
     # the threads ran first: their fmi2Instantiate calls were the process's first, at once
-    expected = {fmu.label: _raw_run(fmu, host.callbacks, 100, b"sequential") for fmu, host in jobs[::2]}
+    expected = {fmu.label: _raw_run(fmu, host, 100, b"sequential") for fmu, host in jobs[::2]}
     for label, (statuses, _) in expected.items():
         t.check(all(s == 0 for s in statuses), f"{label}: every call of the sequential run returned fmi2OK")
     for (fmu, _), result in zip(jobs, results):
@@ -1096,19 +1182,20 @@ def one_instance_per_thread(t):
         t.check(rows == expected[fmu.label][1], f"{fmu.label}: the thread's run equals the sequential run")
 
 
-@case(scope="kind", timeout=30.0)
+@case(scope="kind", timeout=30.0, fmi=BOTH)
 def instantiate_from_threads_that_hold_the_gil(t):
     """A binding that keeps the GIL during FMI calls (ctypes.PyDLL, cffi's default): threads instantiating at
     once must neither deadlock (the pythonfmu kind's instantiations take turns) nor fail."""
     created = []
 
     def work(fmu, k):
-        library = ctypes.PyDLL(str(fmu.folder / "binaries" / "linux64" / f"{fmu.name}.so"))
-        instantiate, free = library.fmi2Instantiate, library.fmi2FreeInstance
-        instantiate.restype, instantiate.argtypes = c_void_p, fmu.functions["fmi2Instantiate"].argtypes
+        platform = "linux64" if fmu.version == 2 else "x86_64-linux"
+        library = ctypes.PyDLL(str(fmu.folder / "binaries" / platform / f"{fmu.name}.so"))
+        function, arguments = raw_instantiation(fmu, t.host, f"gil{k}".encode())
+        instantiate, free = getattr(library, function), getattr(library, t.names["free"])
+        instantiate.restype, instantiate.argtypes = c_void_p, fmu.functions[function].argtypes
         free.restype, free.argtypes = None, [c_void_p]
-        c = instantiate(f"gil{k}".encode(), CS, fmu.guid.encode(), fmu.resource_uri.encode(),
-                        byref(t.host.callbacks), 0, 0)
+        c = instantiate(*arguments)
         created.append((fmu.label, bool(c)))
         if c:
             free(c)
@@ -1148,41 +1235,38 @@ def _me_arrays(t):
     return n, real_buffer(n)
 
 
-@case(when=has_model_exchange)
+@case(when=has_model_exchange, fmi=BOTH)
 def model_exchange_life_cycle(t):
-    """Explicit Euler through fmi2SetTime/SetContinuousStates/GetDerivatives, events, terminate."""
+    """Explicit Euler through set time, set states and get derivatives, events, terminate."""
+    names = t.names
     c = t.initialized(fmu_type=ME, parameters=_me_parameters(t.fmu))
     n, x = _me_arrays(t)
     dx, nominal = real_buffer(n), real_buffer(n)
-    info = fmi2EventInfo()
-    t.call("fmi2NewDiscreteStates", c, byref(info), expect="ok")
-    t.check(not info.newDiscreteStatesNeeded and not info.terminateSimulation, "no event iteration needed")
-    t.call("fmi2EnterContinuousTimeMode", c, expect="ok")
-    t.call("fmi2GetContinuousStates", c, x, n, expect="ok")
-    t.call("fmi2GetNominalsOfContinuousStates", c, nominal, n, expect="ok")
+    t.check(t.update_discrete_states(c), "no event iteration needed")
+    t.call(names["continuous_mode"], c, expect="ok")
+    t.call(names["get_states"], c, x, n, expect="ok")
+    t.call(names["nominals"], c, nominal, n, expect="ok")
     t.check(list(nominal)[:n] == [1.0] * n, "nominals are 1")
     h = 1e-4
-    enter_event, terminate = c_int(), c_int()
     inputs = t.fmu.of("input", "Real")
     for k in range(20):
         if inputs:
             t.set(c, inputs[0], 0.01 * k)
-        t.call("fmi2GetDerivatives", c, dx, n, expect="ok")
+        t.call(names["derivatives"], c, dx, n, expect="ok")
         derivatives = t.reals(c, [t.fmu.variables[vr].name for vr in t.fmu.derivatives])
-        t.check(derivatives == list(dx)[:n], "fmi2GetDerivatives equals fmi2GetReal of der(x)")
+        t.check(derivatives == list(dx)[:n], f"{names['derivatives']} equals the getter's der(x)")
         t.check(all(math.isfinite(v) for v in derivatives), "finite derivatives")
-        t.call("fmi2SetTime", c, (k + 1) * h, expect="ok")
-        t.call("fmi2SetContinuousStates", c, reals(*[x[i] + h * dx[i] for i in range(n)]), n, expect="ok")
-        t.call("fmi2GetContinuousStates", c, x, n, expect="ok")
-        t.call("fmi2CompletedIntegratorStep", c, 1, byref(enter_event), byref(terminate), expect="ok")
-        t.check(not enter_event.value and not terminate.value, "no event, no termination")
-    t.call("fmi2GetEventIndicators", c, None, 0, expect="ok")
-    t.call("fmi2EnterEventMode", c, expect="ok")
-    t.call("fmi2NewDiscreteStates", c, byref(info), expect="ok")
-    t.call("fmi2EnterContinuousTimeMode", c, expect="ok")
-    t.call("fmi2EnterEventMode", c, expect="ok")
+        t.call(names["set_time"], c, (k + 1) * h, expect="ok")
+        t.call(names["set_states"], c, reals(*[x[i] + h * dx[i] for i in range(n)]), n, expect="ok")
+        t.call(names["get_states"], c, x, n, expect="ok")
+        t.check(t.completed_integrator_step(c), "no event, no termination")
+    t.call(names["indicators"], c, None, 0, expect="ok")
+    t.call(names["event_mode"], c, expect="ok")
+    t.update_discrete_states(c)
+    t.call(names["continuous_mode"], c, expect="ok")
+    t.call(names["event_mode"], c, expect="ok")
     t.terminate(c)
-    t.call("fmi2GetDerivatives", c, dx, n, expect="ok")
+    t.call(names["derivatives"], c, dx, n, expect="ok")
     t.free(c)
 
 
@@ -1193,7 +1277,7 @@ def _me_ready(t, c, mode="event mode"):
     t.enter(c)
     t.exit(c)
     if mode == "continuous-time mode":
-        t.call("fmi2EnterContinuousTimeMode", c, expect="ok")
+        t.call(t.names["continuous_mode"], c, expect="ok")
 
 
 @case(when=has_model_exchange)
@@ -1275,7 +1359,7 @@ def co_simulation_functions_on_a_model_exchange_instance_and_back(t):
     t.free(me)
 
 
-@case(when=lambda fmu: fmu.model_exchange and fmu.name == "PidController")
+@case(when=lambda fmu: fmu.model_exchange and fmu.name == "PidController", fmi=BOTH)
 def pid_model_exchange_runs_with_its_start_values(t):
     """rate_input = false (its start): the filtered derivative, its state starting at e, so der = 0; and z_dot."""
     for rate_input in (False, True):
@@ -1293,7 +1377,7 @@ def pid_model_exchange_runs_with_its_start_values(t):
         t.free(c)
 
 
-@case(when=has_model_exchange)
+@case(when=has_model_exchange, fmi=BOTH)
 def a_state_of_the_other_interface_is_refused(t):
     cs = t.initialized()
     t.drive(cs, 3)

@@ -19,7 +19,7 @@ stops judging that sequence there ("ambiguous"; counted).
 import math
 import random
 
-from .host import CS, ME, Host, address_of, byref, byte_buffer, c_char_p, c_double, c_int, c_size_t, c_void_p, \
+from .host import CS, ME, Host, address_of, byref, byte_buffer, serialized, c_char_p, c_double, c_int, c_size_t, c_void_p, \
     fmi2EventInfo, integer_buffer, integers, real_buffer, reals, string_buffer, strings
 from .host import vrs as vr_array
 from .oracle import (CONTINUOUS, EVENT, GETTERS, INITIALIZATION, INSTANTIATED, SETTERS, STATUS_FUNCTIONS,
@@ -80,11 +80,19 @@ def any_value(variable, rng):
 
 
 class Generator:
-    """Draws the actions of one sequence, asking the oracle what each does, so that choices follow the state."""
+    """Draws the actions of one sequence, asking the oracle what each does, so that choices follow the state.
+
+    FMI 2.0's; fuzz3.Generator3 draws FMI 3.0's calls (its oracle_class)."""
+
+    oracle_class = Oracle
+    random_actions = ("set", "set", "get", "get", "step", "step", "setup", "life_cycle", "life_cycle", "save",
+                      "restore", "free_state", "copy_state", "serialize", "deserialize", "status", "logging",
+                      "not_provided", "model_exchange", "model_exchange")
 
     def __init__(self, fmu, interface, rng):
         self.fmu, self.interface, self.rng = fmu, interface, rng
-        self.oracle = Oracle(fmu, interface, N_INSTANCES, N_STATES, N_BLOBS)
+        self.oracle = self.oracle_class(fmu, interface, N_INSTANCES, N_STATES, N_BLOBS)
+        self.names = self.oracle.names
         self.settable = [v for v in fmu.variables if v.causality in ("parameter", "input")]
         self.inputs = [v for v in fmu.variables if v.causality == "input"]
 
@@ -104,12 +112,15 @@ class Generator:
         slot = 0 if rng.random() < 0.85 else 1
         instance = self.oracle.live(slot)
         if instance is None and rng.random() < 0.9:
-            bad = ("bad-guid", "bad-name", "bad-type") + (() if self.fmu.model_exchange else ("model-exchange",))
-            variant = "ok" if rng.random() < 0.92 else rng.choice(bad)
-            return Action("instantiate", slot, {"variant": variant})
+            return self.instantiate(slot)
         if instance is not None and rng.random() < 0.72:
             return self.progress(slot, instance)
-        return getattr(self, rng.choice(RANDOM_ACTIONS))(slot, instance)
+        return getattr(self, rng.choice(self.random_actions))(slot, instance)
+
+    def instantiate(self, slot):
+        bad = ("bad-guid", "bad-name", "bad-type") + (() if self.fmu.model_exchange else ("model-exchange",))
+        variant = "ok" if self.rng.random() < 0.92 else self.rng.choice(bad)
+        return Action("instantiate", slot, {"variant": variant})
 
     # ---- moving the life cycle on (valid calls, weighted towards the next state) -----------
     def progress(self, slot, instance):
@@ -117,40 +128,57 @@ class Generator:
         make = self.rng.choices([o for o, _ in options], [w for _, w in options])[0]
         return make()
 
+    @staticmethod
+    def act(slot):
+        """A maker of Action(verb, slot, args) for the options' lists."""
+        return lambda verb, **args: (lambda: Action(verb, slot, args))
+
+    def experiment(self):
+        """The arguments of a valid experiment (fmi2SetupExperiment's, FMI 3.0's fmi3EnterInitializationMode's)."""
+        return {"tolerance_defined": 0, "tolerance": 0.0, "start": self.rng.choice((0.0, 0.5)),
+                "stop_defined": self.rng.random() < 0.2, "stop": 1.0}
+
+    def instantiated_options(self, slot, instance):
+        act = self.act(slot)
+        return [(act("setup", **self.experiment()), 0.2), (lambda: self.valid_set(slot, self.settable), 0.3),
+                (act("enter_initialization"), 0.5)]
+
+    def step_query(self, slot, instance):
+        """A valid query in step mode besides the getters."""
+        return self.status(slot, instance, valid=True)
+
     def progress_options(self, slot, instance):
-        rng, state = self.rng, instance.state
-        act = lambda verb, **args: (lambda: Action(verb, slot, args))  # noqa: E731
+        rng, state, names = self.rng, instance.state, self.names
+        act = self.act(slot)
         get = lambda: self.get(slot, instance, valid=True)  # noqa: E731
         keep = [(lambda: self.save(slot, instance, valid=True), 0.06),
                 (lambda: self.restore(slot, instance, valid=True), 0.04),
                 (lambda: self.serialize(slot, instance, valid=True), 0.05),
                 (lambda: self.deserialize(slot, instance, valid=True), 0.04)]
         if state == INSTANTIATED:
-            setup = act("setup", tolerance_defined=0, tolerance=0.0, start=rng.choice((0.0, 0.5)),
-                        stop_defined=rng.random() < 0.2, stop=1.0)
-            return [(setup, 0.2), (lambda: self.valid_set(slot, self.settable), 0.3),
-                    (act("enter_initialization"), 0.5)]
+            return self.instantiated_options(slot, instance)
         if state == INITIALIZATION:
             return [(lambda: self.valid_set(slot, self.settable), 0.25), (get, 0.15),
                     (act("exit_initialization"), 0.6)]
         if state == STEP_COMPLETE:
             step = lambda: Action("step", slot, {"t": instance.time, "h": rng.choice(STEPS)})  # noqa: E731
             return [(step, 0.45), (lambda: self.valid_set(slot, self.inputs or self.settable), 0.12), (get, 0.1),
-                    (lambda: self.status(slot, instance, valid=True), 0.04), (act("terminate"), 0.02)] + keep
-        if state == EVENT:
-            return [(act("mode", function="fmi2EnterContinuousTimeMode"), 0.4),
-                    (act("me_call", function="fmi2NewDiscreteStates", null=False), 0.15),
-                    (lambda: self.set_time(slot, instance, valid=True), 0.1), (get, 0.1),
-                    (lambda: self.valid_set(slot, self.inputs or self.settable), 0.05),
+                    (lambda: self.step_query(slot, instance), 0.04), (act("terminate"), 0.02)] + keep
+        if state == EVENT:  # FMI 3.0 sets the time in Continuous-Time Mode only
+            set_time = [(lambda: self.set_time(slot, instance, valid=True), 0.1)] \
+                if EVENT in self.oracle.allowed[names["set_time"]] else []
+            return [(act("mode", function=names["continuous_mode"]), 0.4),
+                    (act("me_call", function=names["update"], null=False), 0.15)] + set_time + [
+                    (get, 0.1), (lambda: self.valid_set(slot, self.inputs or self.settable), 0.05),
                     (act("terminate"), 0.03)] + keep
         if state == CONTINUOUS:
             return [(lambda: self.set_time(slot, instance, valid=True), 0.2),
                     (lambda: self.set_states(slot, valid=True), 0.2),
-                    (lambda: self.me_array(slot, "fmi2GetDerivatives", valid=True), 0.2),
-                    (lambda: self.me_array(slot, "fmi2GetContinuousStates", valid=True), 0.05),
-                    (act("me_call", function="fmi2CompletedIntegratorStep", null=False), 0.12),
+                    (lambda: self.me_array(slot, names["derivatives"], valid=True), 0.2),
+                    (lambda: self.me_array(slot, names["get_states"], valid=True), 0.05),
+                    (act("me_call", function=names["completed"], null=False), 0.12),
                     (lambda: self.valid_set(slot, self.inputs or self.settable), 0.05),
-                    (act("mode", function="fmi2EnterEventMode"), 0.05), (get, 0.05)] + keep
+                    (act("mode", function=names["event_mode"]), 0.05), (get, 0.05)] + keep
         if state == TERMINATED:
             return [(get, 0.3), (act("reset"), 0.4), (act("free"), 0.1)] + keep
         return [(lambda: self.restore(slot, instance, valid=True), 0.5), (act("reset"), 0.4), (get, 0.1)]
@@ -169,7 +197,7 @@ class Generator:
     # ---- any call, valid or not ------------------------------------------------------------------
     def set(self, slot, instance):
         rng, variables = self.rng, self.fmu.variables
-        type_name = rng.choice(tuple(SETTERS))
+        type_name = self.pick_type(self.oracle.setters)
         if rng.random() < 0.05:
             return Action("set", slot, {"type_name": type_name, "items": [(0, 0)], "null": rng.choice(("vr", "value"))})
         items = []
@@ -185,12 +213,16 @@ class Generator:
             items.append((variable.vr, value))
         return Action("set", slot, {"type_name": type_name, "items": items})
 
+    def pick_type(self, functions):
+        """The type of a getter or setter to call (functions: type -> function)."""
+        return self.rng.choice(tuple(functions))
+
     def typed_junk(self, type_name):
         return {"Real": 1.0, "Integer": 1, "Boolean": 1, "String": b"z2"}[type_name]
 
     def get(self, slot, instance, valid=False):
         rng, variables = self.rng, self.fmu.variables
-        type_name = rng.choice(tuple(GETTERS)) if rng.random() < 0.3 else "Real"
+        type_name = self.pick_type(self.oracle.getters) if rng.random() < 0.3 else "Real"
         if valid:
             same_type = [v.vr for v in variables if v.type == type_name] or [v.vr for v in variables]
             type_name = variables[same_type[0]].type
@@ -281,7 +313,7 @@ class Generator:
         time = instance.time if instance is not None else 0.0
         t = time + self.rng.choice((1e-4, 1e-3)) if valid or self.rng.random() < 0.7 else \
             self.rng.choice((math.nan, math.inf))
-        return Action("me_call", slot, {"function": "fmi2SetTime", "values": [t]})
+        return Action("me_call", slot, {"function": self.names["set_time"], "values": [t]})
 
     def set_states(self, slot, valid=False):
         n = len(self.fmu.states)
@@ -290,38 +322,34 @@ class Generator:
         if not valid and values and self.rng.random() < 0.2:
             values[0] = math.nan
         null = not valid and self.rng.random() < 0.1
-        return Action("me_call", slot, {"function": "fmi2SetContinuousStates", "n": count, "values": values,
+        return Action("me_call", slot, {"function": self.names["set_states"], "n": count, "values": values,
                                         "null": null})
 
     def me_array(self, slot, function, valid=False):
         n = len(self.fmu.states)
         count = n if valid or self.rng.random() < 0.8 else self.rng.choice((0, n + 1))
-        if function == "fmi2GetEventIndicators":
+        if function == self.names["indicators"]:
             count = 0 if valid or self.rng.random() < 0.7 else 1
         return Action("me_call", slot, {"function": function, "n": count,
                                         "null": not valid and self.rng.random() < 0.1})
 
     def model_exchange(self, slot, instance):
-        rng = self.rng
+        rng, names = self.rng, self.names
         choice = rng.choice(("time", "states", "array", "mode", "event"))
         if choice == "time":
             return self.set_time(slot, instance)
         if choice == "states":
             return self.set_states(slot)
         if choice == "array":
-            return self.me_array(slot, rng.choice(("fmi2GetContinuousStates", "fmi2GetDerivatives",
-                                                   "fmi2GetNominalsOfContinuousStates", "fmi2GetEventIndicators")))
+            return self.me_array(slot, names[rng.choice(("get_states", "derivatives", "nominals", "indicators"))])
         if choice == "mode":
-            return Action("mode", slot, {"function": rng.choice(("fmi2EnterEventMode",
-                                                                 "fmi2EnterContinuousTimeMode"))})
-        return Action("me_call", slot, {"function": rng.choice(("fmi2NewDiscreteStates",
-                                                                "fmi2CompletedIntegratorStep")),
-                                        "null": rng.random() < 0.1})
+            return Action("mode", slot, {"function": names[rng.choice(("event_mode", "continuous_mode"))]})
+        return self.me_pointers(slot)
 
-
-RANDOM_ACTIONS = ("set", "set", "get", "get", "step", "step", "setup", "life_cycle", "life_cycle", "save",
-                  "restore", "free_state", "copy_state", "serialize", "deserialize", "status", "logging",
-                  "not_provided", "model_exchange", "model_exchange")
+    def me_pointers(self, slot):
+        """A Model Exchange call whose out-pointers may be NULL."""
+        return Action("me_call", slot, {"function": self.names[self.rng.choice(("update", "completed"))],
+                                        "null": self.rng.random() < 0.1})
 
 
 # ==== the executor (in the child) =====================================================================
@@ -332,7 +360,11 @@ class Ambiguous(Exception):
 
 
 class Executor:
-    """Makes the FMI calls of a sequence's actions and records each against its prediction."""
+    """Makes the FMI calls of a sequence's actions and records each against its prediction.
+
+    FMI 2.0's; fuzz3.Executor3 makes FMI 3.0's calls."""
+
+    names = Oracle.names
 
     def __init__(self, fmu, interface, host):
         self.fmu, self.interface, self.host = fmu, interface, host
@@ -400,6 +432,10 @@ class Executor:
             fmu_type = ME
         pointer, _ = self.call("fmi2Instantiate", name, fmu_type, guid, self.fmu.resource_uri.encode(),
                                byref(self.host.callbacks), 0, 0)
+        self.adopt(slot, pointer)
+
+    def adopt(self, slot, pointer):
+        """Keep what an instantiation returned in the slot (NULL: no instance)."""
         if pointer:
             token = self.token()
             self.instances[slot] = (pointer, token)
@@ -409,7 +445,7 @@ class Executor:
 
     def _free(self, slot):
         pointer = self.instance(slot)
-        self.call("fmi2FreeInstance", pointer)
+        self.call(self.names["free"], pointer)
         token = self.owner_token(slot)
         if token in self.live_instances:
             del self.live_instances[token]
@@ -423,13 +459,13 @@ class Executor:
         self.call("fmi2EnterInitializationMode", self.instance(slot))
 
     def _exit_initialization(self, slot):
-        self.call("fmi2ExitInitializationMode", self.instance(slot))
+        self.call(self.names["exit_initialization"], self.instance(slot))
 
     def _terminate(self, slot):
-        self.call("fmi2Terminate", self.instance(slot))
+        self.call(self.names["terminate"], self.instance(slot))
 
     def _reset(self, slot):
-        self.call("fmi2Reset", self.instance(slot))
+        self.call(self.names["reset"], self.instance(slot))
 
     # ---- values ------------------------------------------------------------------------------------
     def _set(self, slot, type_name, items, null=None):
@@ -444,11 +480,15 @@ class Executor:
         references = None if null == "vr" else vr_array(*vrs)
         status, expected = self.call(GETTERS[type_name], self.instance(slot), references, len(vrs),
                                      None if null == "value" else buffer)
+        self.check_values(GETTERS[type_name], type_name, vrs, buffer, status, expected)
+
+    def check_values(self, function, type_name, vrs, buffer, status, expected):
+        """A getter's values against the prediction (None: not predicted)."""
         if expected is not None and status == 0:
             got = [buffer[i].decode() if type_name == "String" and buffer[i] is not None else buffer[i]
                    for i in range(len(vrs))]
             wrong = [(vr, g, e) for vr, g, e in zip(vrs, got, expected) if e is not None and g != e]
-            self.host.check(not wrong, f"{self.fmu.label}: {GETTERS[type_name]} returns the values set "
+            self.host.check(not wrong, f"{self.fmu.label}: {function} returns the values set "
                                        f"(value reference, got, expected: {wrong})")
 
     def _step(self, slot, t, h):
@@ -457,7 +497,7 @@ class Executor:
     # ---- FMU states ------------------------------------------------------------------------------------
     def _save(self, slot, state, null_pointer=False):
         pointer, before = self.instance(slot), self.state_value(state)
-        status, _ = self.call("fmi2GetFMUstate", pointer, None if null_pointer else byref(self.states[state]))
+        status, _ = self.call(self.names["save"], pointer, None if null_pointer else byref(self.states[state]))
         if status == 0 and before is None:
             token = self.token()
             self.state_tokens[state] = token
@@ -465,11 +505,12 @@ class Executor:
 
     def _restore(self, slot, state=None):
         value = self.state_value(state) if state is not None else None
-        self.call("fmi2SetFMUstate", self.instance(slot), value)
+        self.call(self.names["restore"], self.instance(slot), value)
 
     def _free_state(self, slot, state, null_pointer=False):
         pointer, before = self.instance(slot), self.state_value(state)
-        status, _ = self.call("fmi2FreeFMUstate", pointer, None if null_pointer else byref(self.states[state]))
+        status, _ = self.call(self.names["free_state"], pointer,
+                              None if null_pointer else byref(self.states[state]))
         if status == 0 and before is not None and not null_pointer:
             self.live_states.pop(self.state_tokens[state], None)
             self.state_tokens[state] = None
@@ -485,14 +526,14 @@ class Executor:
     def _serialize(self, slot, state, blob, variant="ok"):
         pointer, value = self.instance(slot), self.state_value(state)
         size = c_size_t()
-        status, _ = self.call("fmi2SerializedFMUstateSize", pointer, value,
+        status, _ = self.call(self.names["size"], pointer, value,
                               None if variant == "null-size" else byref(size))
         if not self.predictions:
             return
         buffer = byte_buffer(size.value)
         given = size.value - 1 if variant == "short" else size.value
-        status, _ = self.call("fmi2SerializeFMUstate", pointer, value, None if variant == "null-buffer" else buffer,
-                              given)
+        status, _ = self.call(self.names["serialize"], pointer, value,
+                              None if variant == "null-buffer" else serialized(self.fmu, buffer), given)
         if status == 0:
             self.blobs[blob] = buffer.raw[:size.value]
 
@@ -508,8 +549,10 @@ class Executor:
             damaged["flipped"] = bytes(flipped)
         bytes_ = damaged[variant]
         pointer, before = self.instance(slot), self.state_value(state)
-        status, _ = self.call("fmi2DeSerializeFMUstate", pointer, byte_buffer(bytes_) if bytes_ is not None else None,
-                              len(bytes_ or b""), None if null_pointer else byref(self.states[state]))
+        status, _ = self.call(self.names["deserialize"], pointer,
+                              serialized(self.fmu, byte_buffer(bytes_) if bytes_ is not None else None),
+                              len(bytes_ or b""),
+                              None if null_pointer else byref(self.states[state]))
         if status == 0 and before is None:
             token = self.token()
             self.state_tokens[state] = token
@@ -526,9 +569,9 @@ class Executor:
 
     def _logging(self, slot, on, categories):
         if categories == "null":
-            self.call("fmi2SetDebugLogging", self.instance(slot), on, 2, None)
+            self.call(self.names["logging"], self.instance(slot), on, 2, None)
         else:
-            self.call("fmi2SetDebugLogging", self.instance(slot), on, len(categories), strings(*categories)
+            self.call(self.names["logging"], self.instance(slot), on, len(categories), strings(*categories)
                       if categories else None)
 
     def _not_provided(self, slot, function, n):
@@ -546,29 +589,41 @@ class Executor:
         self.call(function, self.instance(slot))
 
     def _me_call(self, slot, function, n=None, values=None, null=False):
-        pointer = self.instance(slot)
-        if function == "fmi2SetTime":
+        pointer, names = self.instance(slot), self.names
+        if function == names["set_time"]:
             self.call(function, pointer, values[0])
-        elif function == "fmi2NewDiscreteStates":
-            self.call(function, pointer, None if null else byref(fmi2EventInfo()))
-        elif function == "fmi2CompletedIntegratorStep":
-            flag = c_int()
-            self.call(function, pointer, 1, None if null else byref(flag), byref(c_int()))
-        elif function == "fmi2SetContinuousStates":
+        elif function == names["set_states"]:
             self.call(function, pointer, None if null else reals(*values), n)
+        elif function in (names["update"], names["completed"]):
+            self.call(function, pointer, *self.out_pointers(function, null))
         else:
             self.call(function, pointer, None if null else real_buffer(max(n, len(self.fmu.states))), n)
 
+    def out_pointers(self, function, null):
+        """The arguments of fmi2NewDiscreteStates or fmi2CompletedIntegratorStep after the instance (null: the
+        first out-pointer NULL)."""
+        if function == "fmi2NewDiscreteStates":
+            return (None if null else byref(fmi2EventInfo()),)
+        return 1, None if null else byref(c_int()), byref(c_int())
+
 
 # ==== tasks ===========================================================================================
+
+
+def classes(version):
+    """The generator and the executor of an FMI version's sequences."""
+    if version == 2:
+        return Generator, Executor
+    from .fuzz3 import Executor3, Generator3  # built on this module's
+    return Generator3, Executor3
 
 
 def _run_batch(sequences):
     def run(channel):
         for name, fmu, interface, steps in sequences:
             channel.emit({"case": name})
-            host = Host(channel)
-            executor = Executor(fmu, interface, host)
+            host = Host(channel, fmu.version)
+            executor = classes(fmu.version)[1](fmu, interface, host)
             for action, predictions in steps:
                 host.context = f"{name} {action.describe()}"
                 try:
@@ -581,31 +636,36 @@ def _run_batch(sequences):
 
 
 def generate_all(fmus, seed, sequences):
-    """Every (fmu, interface) combination gets its share of ``sequences``, each from its own generator."""
+    """Every (fmu, interface) combination gets its share of ``sequences``, each from its own generator:
+    {(fmu, interface): [(name, fmu, interface, steps)]}."""
     combos = [(fmu, "CS") for fmu in fmus] + [(fmu, "ME") for fmu in fmus if fmu.model_exchange]
     per_combo = max(1, math.ceil(sequences / len(combos)))
-    out = []
+    out = {}
     for fmu, interface in combos:
+        generator = classes(fmu.version)[0]
         for index in range(per_combo):
             rng = random.Random(f"{seed}/{fmu.label}/{interface}/{index}")
-            steps = Generator(fmu, interface, rng).sequence(rng.randint(20, 60))
-            out.append((f"{fmu.label}/{interface}/fuzz{index}", fmu, interface, steps))
+            steps = generator(fmu, interface, rng).sequence(rng.randint(20, 60))
+            out.setdefault((fmu, interface), []).append((f"{fmu.label}/{interface}/fuzz{index}", fmu, interface,
+                                                         steps))
     return out
 
 
 def fuzz_tasks(fmus, config, factor):
-    """Batches of ``config["batch"]`` sequences of one FMU and interface each, one child per batch."""
-    sequences = generate_all(fmus, config["seed"], config["sequences"])
+    """Batches of ``config["batch"]`` sequences of one FMU and interface each, one child per batch (FMUs of
+    one FMI version)."""
     tasks = []
-    for start in range(0, len(sequences), config["batch"]):
-        batch = sequences[start:start + config["batch"]]
-        name = f"fuzz batch {start // config['batch']} ({batch[0][0]}..{batch[-1][0].split('/')[-1]})"
-        BATCHES[name] = batch
-        tasks.append(Task(name, _run_batch(batch), 30.0 * factor, tuple(s[0] for s in batch)))
+    for sequences in generate_all(fmus, config["seed"], config["sequences"]).values():
+        for start in range(0, len(sequences), config["batch"]):
+            batch = sequences[start:start + config["batch"]]
+            name = f"fuzz batch ({batch[0][0]}..{batch[-1][0].split('/')[-1]})"
+            BATCHES[name] = batch
+            tasks.append(Task(name, _run_batch(batch), config.get("timeout", 30.0) * factor,
+                              tuple(s[0] for s in batch), batch[0][1].version))
     return tasks
 
 
 def single_sequence_tasks(batch, factor):
     """The sequences of a failing batch, each in its own child."""
-    return [Task(sequence[0], _run_batch([sequence]), 10.0 * factor, (sequence[0],))
+    return [Task(sequence[0], _run_batch([sequence]), 10.0 * factor, (sequence[0],), batch.fmi)
             for sequence in BATCHES[batch.name]]

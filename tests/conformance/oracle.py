@@ -76,6 +76,19 @@ STATUS_FUNCTIONS = {"fmi2GetStatus": None, "fmi2GetRealStatus": 2, "fmi2GetInteg
                     "fmi2GetBooleanStatus": 3, "fmi2GetStringStatus": None}
 """fmi2Get*Status: the one fmi2StatusKind each reports (None: none; fmi2DoStepStatus needs asynchronous steps)."""
 KNOWN_CATEGORIES = {b"logStatusWarning", b"logStatusDiscard", b"logStatusError", b"logStatusFatal", b"logAll"}
+NAMES = {
+    # the verbs the oracles of both versions share: the FMI 2.0 function of each
+    "instantiate": "fmi2Instantiate", "free": "fmi2FreeInstance", "enter_initialization": "fmi2EnterInitializationMode",
+    "exit_initialization": "fmi2ExitInitializationMode", "terminate": "fmi2Terminate", "reset": "fmi2Reset",
+    "step": "fmi2DoStep", "save": "fmi2GetFMUstate", "restore": "fmi2SetFMUstate", "free_state": "fmi2FreeFMUstate",
+    "size": "fmi2SerializedFMUstateSize", "serialize": "fmi2SerializeFMUstate",
+    "deserialize": "fmi2DeSerializeFMUstate", "logging": "fmi2SetDebugLogging", "event_mode": "fmi2EnterEventMode",
+    "continuous_mode": "fmi2EnterContinuousTimeMode", "set_time": "fmi2SetTime",
+    "set_states": "fmi2SetContinuousStates", "get_states": "fmi2GetContinuousStates",
+    "derivatives": "fmi2GetDerivatives", "nominals": "fmi2GetNominalsOfContinuousStates",
+    "indicators": "fmi2GetEventIndicators", "update": "fmi2NewDiscreteStates",
+    "completed": "fmi2CompletedIntegratorStep",
+}
 
 
 def finite(x):
@@ -171,7 +184,12 @@ class Action:
 
 
 class Oracle:
-    """The model of one sequence: its instance slots, FMU-state slots and serialized-bytes slots."""
+    """The model of one sequence: its instance slots, FMU-state slots and serialized-bytes slots.
+
+    The class attributes are FMI 2.0's tables; oracle3.Oracle3 gives FMI 3.0's and the verbs that differ."""
+
+    version, instance_class = 2, Instance
+    names, allowed, cs_only, me_only, setters, getters = NAMES, ALLOWED, CS_ONLY, ME_ONLY, SETTERS, GETTERS
 
     def __init__(self, fmu, interface, n_instances=2, n_states=3, n_blobs=2):
         self.fmu, self.interface = fmu, interface
@@ -191,14 +209,15 @@ class Oracle:
         instance = self.live(slot)
         if instance is None:
             return None, "silent-error"
-        if (function in CS_ONLY and instance.interface != "CS") or (function in ME_ONLY and instance.interface != "ME"):
+        if (function in self.cs_only and instance.interface != "CS") or \
+                (function in self.me_only and instance.interface != "ME"):
             return instance, self._refuse(instance)
-        if instance.state not in ALLOWED[function]:
+        if instance.state not in self.allowed[function]:
             return instance, self._refuse(instance)
         return instance, None
 
-    @staticmethod
-    def _refuse(instance):
+    def _refuse(self, instance):
+        """A refused call: the instance goes into the state 'error'; what the call must say."""
         instance.state = ERROR
         return "refused"
 
@@ -209,6 +228,11 @@ class Oracle:
             return handle
         return None
 
+    def _new_instance(self):
+        self.ids += 1
+        return self.instance_class(self.ids, self.interface,
+                                   {v.vr: start_value(v) for v in self.parameters_and_inputs})
+
     # ---- the verbs ----------------------------------------------------------------------------
     def predict(self, action):
         return getattr(self, "_" + action.verb)(action.slot, **action.args)
@@ -216,11 +240,9 @@ class Oracle:
     def _instantiate(self, slot, variant):
         if variant != "ok":
             self.instances[slot] = None
-            return [("fmi2Instantiate", "null", None)]
-        self.ids += 1
-        values = {v.vr: start_value(v) for v in self.parameters_and_inputs}
-        self.instances[slot] = Instance(self.ids, self.interface, values)
-        return [("fmi2Instantiate", "instance", None)]
+            return [(self.names["instantiate"], "null", None)]
+        self.instances[slot] = self._new_instance()
+        return [(self.names["instantiate"], "instance", None)]
 
     def _free(self, slot):
         instance = self.live(slot)
@@ -229,36 +251,46 @@ class Oracle:
             for handle in self.states:
                 if isinstance(handle, Handle) and handle.owner == instance.id:
                     handle.content = None
-        return [("fmi2FreeInstance", "void", None)]
+        return [(self.names["free"], "void", None)]
+
+    @staticmethod
+    def _experiment_ok(tolerance_defined, tolerance, start, stop_defined, stop):
+        return not ((tolerance_defined and not (finite(tolerance) and tolerance > 0.0)) or not finite(start)
+                    or (stop_defined and not (finite(stop) and stop >= start)))
+
+    @staticmethod
+    def _take_experiment(instance, start, stop_defined, stop):
+        instance.start = instance.time = start
+        instance.stop = stop if stop_defined else None
 
     def _setup(self, slot, tolerance_defined, tolerance, start, stop_defined, stop):
         instance, refused = self._enter(slot, "fmi2SetupExperiment")
         if refused:
             return [("fmi2SetupExperiment", refused, None)]
-        if (tolerance_defined and not (finite(tolerance) and tolerance > 0.0)) or not finite(start) \
-                or (stop_defined and not (finite(stop) and stop >= start)):
+        if not self._experiment_ok(tolerance_defined, tolerance, start, stop_defined, stop):
             return [("fmi2SetupExperiment", self._refuse(instance), None)]
-        instance.start = instance.time = start
-        instance.stop = stop if stop_defined else None
+        self._take_experiment(instance, start, stop_defined, stop)
         return [("fmi2SetupExperiment", "ok", None)]
 
     def _enter_initialization(self, slot):
-        instance, refused = self._enter(slot, "fmi2EnterInitializationMode")
+        function = self.names["enter_initialization"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2EnterInitializationMode", refused, None)]
+            return [(function, refused, None)]
         instance.state = INITIALIZATION
-        return [("fmi2EnterInitializationMode", "ok", None)]
+        return [(function, "ok", None)]
 
     def _exit_initialization(self, slot):
-        instance, refused = self._enter(slot, "fmi2ExitInitializationMode")
+        function = self.names["exit_initialization"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2ExitInitializationMode", refused, None)]
+            return [(function, refused, None)]
         if self._initialization_fails(instance):
             instance.state = ERROR
-            return [("fmi2ExitInitializationMode", "error", None)]
+            return [(function, "error", None)]
         instance.state = STEP_COMPLETE if instance.interface == "CS" else EVENT
         instance.time = instance.start
-        return [("fmi2ExitInitializationMode", "ok", None)]
+        return [(function, "ok", None)]
 
     def _initialization_fails(self, instance):
         """No model refuses initialization with valid parameters: every interface runs with its start values
@@ -266,34 +298,41 @@ class Oracle:
         return False
 
     def _terminate(self, slot):
-        instance, refused = self._enter(slot, "fmi2Terminate")
-        if refused:
-            return [("fmi2Terminate", refused, None)]
-        instance.state = TERMINATED
-        return [("fmi2Terminate", "ok", None)]
-
-    def _reset(self, slot):
-        instance, refused = self._enter(slot, "fmi2Reset")
-        if refused:
-            return [("fmi2Reset", refused, None)]
-        instance.state, instance.time, instance.start, instance.stop = INSTANTIATED, 0.0, 0.0, None
-        instance.values = {v.vr: start_value(v) for v in self.parameters_and_inputs}
-        return [("fmi2Reset", "ok", None)]
-
-    def _set(self, slot, type_name, items, null=None):
-        """items: [(vr, value)]; null: "vr" or "value" to pass that array as NULL."""
-        function = SETTERS[type_name]
+        function = self.names["terminate"]
         instance, refused = self._enter(slot, function)
         if refused:
             return [(function, refused, None)]
-        if not items:
+        instance.state = TERMINATED
+        return [(function, "ok", None)]
+
+    def _reset(self, slot):
+        function = self.names["reset"]
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        instance.state, instance.time, instance.start, instance.stop = INSTANTIATED, 0.0, 0.0, None
+        instance.values = {v.vr: start_value(v) for v in self.parameters_and_inputs}
+        return [(function, "ok", None)]
+
+    def _variable(self, vr, type_name):
+        """The variable behind vr if it exists and has the type, else None."""
+        variable = self.fmu.variables[vr] if vr < len(self.fmu.variables) else None
+        return variable if variable is not None and variable.type == type_name else None
+
+    def _set(self, slot, type_name, items, null=None, n_values=None):
+        """items: [(vr, value)]; null: "vr" or "value" to pass that array as NULL; n_values (FMI 3.0): the
+        nValues passed, if not len(items)."""
+        function = self.setters[type_name]
+        instance, refused = self._enter(slot, function)
+        if refused:
+            return [(function, refused, None)]
+        if not items and not n_values:
             return [(function, "ok", None)]
-        if null:
+        if null or (n_values is not None and n_values != len(items)):
             return [(function, self._refuse(instance), None)]
         for vr, value in items:
-            variable = self.fmu.variables[vr] if vr < len(self.fmu.variables) else None
-            if variable is None or variable.type != type_name or not self._settable(instance, variable) \
-                    or not value_allowed(variable, value) \
+            variable = self._variable(vr, type_name)
+            if variable is None or not self._settable(instance, variable) or not value_allowed(variable, value) \
                     or (instance.state == CONTINUOUS and type_name != "Real"):
                 return [(function, self._refuse(instance), None)]
         for vr, value in items:
@@ -302,74 +341,84 @@ class Oracle:
 
     @staticmethod
     def _settable(instance, variable):
-        if variable.causality in ("output", "local"):
+        if variable.causality not in ("parameter", "input"):  # outputs, locals, FMI 3.0's time
             return False
         return variable.causality == "input" or instance.state in (INSTANTIATED, INITIALIZATION)
 
-    def _get(self, slot, type_name, vrs, null=None):
-        function = GETTERS[type_name]
+    def _get(self, slot, type_name, vrs, null=None, n_values=None):
+        function = self.getters[type_name]
         instance, refused = self._enter(slot, function)
         if refused:
             return [(function, refused, None)]
-        if not vrs:
+        if not vrs and not n_values:
             return [(function, "ok", None)]
-        if null:
+        if null or (n_values is not None and n_values != len(vrs)):
             return [(function, self._refuse(instance), None)]
-        for vr in vrs:
-            if vr >= len(self.fmu.variables) or self.fmu.variables[vr].type != type_name:
-                return [(function, self._refuse(instance), None)]
-        return [(function, "ok", [instance.values.get(vr) for vr in vrs])]
+        if any(self._variable(vr, type_name) is None for vr in vrs):
+            return [(function, self._refuse(instance), None)]
+        return [(function, "ok", [self._value(instance, vr) for vr in vrs])]
+
+    def _value(self, instance, vr):
+        """What a getter of vr must return (None: not predicted)."""
+        return instance.values.get(vr)
+
+    def _step_refused(self, instance, t, h):
+        """Whether fmi2DoStep's arguments are refused: step finite > 0, from the last end, not beyond stopTime."""
+        if not (finite(h) and h > 0.0) or not finite(t) or not same_time(t, instance.time, h):
+            return True
+        end = t + h
+        return instance.stop is not None and end > instance.stop and not same_time(end, instance.stop, h)
 
     def _step(self, slot, t, h):
         instance, refused = self._enter(slot, "fmi2DoStep")
         if refused:
             return [("fmi2DoStep", refused, None)]
-        if not (finite(h) and h > 0.0) or not finite(t) or not same_time(t, instance.time, h):
+        if self._step_refused(instance, t, h):
             return [("fmi2DoStep", self._refuse(instance), None)]
-        end = t + h
-        if instance.stop is not None and end > instance.stop and not same_time(end, instance.stop, h):
-            return [("fmi2DoStep", self._refuse(instance), None)]
-        instance.time = end
+        instance.time = t + h
         return [("fmi2DoStep", "ok", None)]
 
     # ---- FMU states ---------------------------------------------------------------------------
     def _save(self, slot, state, null_pointer=False):
-        instance, refused = self._enter(slot, "fmi2GetFMUstate")
+        function = self.names["save"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2GetFMUstate", refused, None)]
+            return [(function, refused, None)]
         held = self.states[state]
         if null_pointer or not (held is None or self._own(instance, state)):
-            return [("fmi2GetFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         if held is None:
             self.states[state] = Handle(instance.id, instance.snapshot())
         else:
             held.content = instance.snapshot()  # a handed-out state is updated in place
-        return [("fmi2GetFMUstate", "ok", None)]
+        return [(function, "ok", None)]
 
     def _restore(self, slot, state=None):
         """state: a state slot, or None to pass NULL."""
-        instance, refused = self._enter(slot, "fmi2SetFMUstate")
+        function = self.names["restore"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2SetFMUstate", refused, None)]
+            return [(function, refused, None)]
         handle = self._own(instance, state) if state is not None else None
         if handle is None:
-            return [("fmi2SetFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         instance.restore(handle.content)
-        return [("fmi2SetFMUstate", "ok", None)]
+        return [(function, "ok", None)]
 
     def _free_state(self, slot, state, null_pointer=False):
-        instance, refused = self._enter(slot, "fmi2FreeFMUstate")
+        function = self.names["free_state"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2FreeFMUstate", refused, None)]
+            return [(function, refused, None)]
         if null_pointer:
-            return [("fmi2FreeFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         if self.states[state] is None:
-            return [("fmi2FreeFMUstate", "ok", None)]
+            return [(function, "ok", None)]
         if self._own(instance, state) is None:
-            return [("fmi2FreeFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         self.states[state].content = None  # freed: copies of the pointer are stale
         self.states[state] = None          # the FMU set *FMUstate = NULL
-        return [("fmi2FreeFMUstate", "ok", None)]
+        return [(function, "ok", None)]
 
     def _copy_state(self, slot, source, target):
         """A copy of a pointer, in the host only: no FMI call."""
@@ -381,40 +430,42 @@ class Oracle:
         return []
 
     def _serialize(self, slot, state, blob, variant="ok"):
-        """fmi2SerializedFMUstateSize then fmi2SerializeFMUstate (variant: ok, short, null-buffer, null-size)."""
+        """The size query then the serialization (variant: ok, short, null-buffer, null-size)."""
         out = []
-        for function in ("fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate"):
+        for verb in ("size", "serialize"):
+            function = self.names[verb]
             instance, refused = self._enter(slot, function)
             if refused:
                 out.append((function, refused, None))
                 break
             handle = self._own(instance, state)
-            bad = handle is None or (variant == "null-size" and function == "fmi2SerializedFMUstateSize") or \
-                (variant in ("short", "null-buffer") and function == "fmi2SerializeFMUstate")
+            bad = handle is None or (variant == "null-size" and verb == "size") or \
+                (variant in ("short", "null-buffer") and verb == "serialize")
             if bad:
                 out.append((function, self._refuse(instance), None))
                 break
             out.append((function, "ok", None))
-            if function == "fmi2SerializeFMUstate":
+            if verb == "serialize":
                 self.blobs[blob] = dict(handle.content)
         return out
 
     def _deserialize(self, slot, blob, state, variant="intact", null_pointer=False):
         """variant: intact, flipped, truncated, random, empty, json, null (no buffer)."""
-        instance, refused = self._enter(slot, "fmi2DeSerializeFMUstate")
+        function = self.names["deserialize"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2DeSerializeFMUstate", refused, None)]
+            return [(function, refused, None)]
         content = self.blobs[blob] if variant == "intact" else None
         if content is None or content["interface"] != instance.interface or null_pointer:
-            return [("fmi2DeSerializeFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         held = self.states[state]
         if held is not None and self._own(instance, state) is None:
-            return [("fmi2DeSerializeFMUstate", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         if held is None:
             self.states[state] = Handle(instance.id, dict(content))
         else:
             held.content = dict(content)
-        return [("fmi2DeSerializeFMUstate", "ok", None)]
+        return [(function, "ok", None)]
 
     # ---- queries, logging, what the FMU does not provide --------------------------------------
     def _status(self, slot, function, kind, null_value=False):
@@ -429,13 +480,14 @@ class Oracle:
 
     def _logging(self, slot, on, categories):
         """categories: a list of bytes (None for a NULL entry), or "null" for a NULL array of two."""
-        instance, refused = self._enter(slot, "fmi2SetDebugLogging")
+        function = self.names["logging"]
+        instance, refused = self._enter(slot, function)
         if refused:
-            return [("fmi2SetDebugLogging", refused, None)]
+            return [(function, refused, None)]
         if categories == "null" or any(c is None for c in categories):
-            return [("fmi2SetDebugLogging", self._refuse(instance), None)]
+            return [(function, self._refuse(instance), None)]
         known = all(c in KNOWN_CATEGORIES for c in categories)
-        return [("fmi2SetDebugLogging", "ok" if known else "warning", None)]
+        return [(function, "ok" if known else "warning", None)]
 
     def _not_provided(self, slot, function, n):
         instance, refused = self._enter(slot, function)
@@ -450,27 +502,29 @@ class Oracle:
         instance, refused = self._enter(slot, function)
         if refused:
             return [(function, refused, None)]
-        instance.state = EVENT if function == "fmi2EnterEventMode" else CONTINUOUS
+        instance.state = EVENT if function == self.names["event_mode"] else CONTINUOUS
         return [(function, "ok", None)]
 
     def _me_call(self, slot, function, n=None, values=None, null=False):
-        """fmi2SetTime (values: [t]), fmi2SetContinuousStates, fmi2Get{ContinuousStates,Derivatives,
-        NominalsOfContinuousStates,EventIndicators}, fmi2NewDiscreteStates, fmi2CompletedIntegratorStep."""
+        """The version's set-time, set-states, get-states, derivatives, nominals, event-indicators, update
+        (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates) and completed-integrator-step functions
+        (values: [t] for set-time)."""
+        names = self.names
         instance, refused = self._enter(slot, function)
         if refused:
             return [(function, refused, None)]
         states = len(self.fmu.states)
-        if function == "fmi2SetTime":
+        if function == names["set_time"]:
             bad = not finite(values[0])
-        elif function in ("fmi2NewDiscreteStates", "fmi2CompletedIntegratorStep"):
+        elif function in (names["update"], names["completed"]):
             bad = null
-        elif function == "fmi2GetEventIndicators":
+        elif function == names["indicators"]:
             bad = n != 0
         else:
             bad = n != states or (null and states > 0) or \
-                (function == "fmi2SetContinuousStates" and not all(finite(v) for v in values))
+                (function == names["set_states"] and not all(finite(v) for v in values))
         if bad:
             return [(function, self._refuse(instance), None)]
-        if function == "fmi2SetTime":
+        if function == names["set_time"]:
             instance.time = values[0]
         return [(function, "ok", None)]

@@ -41,6 +41,7 @@ class Task:
     run: object            # run(channel) in the child
     timeout: float
     subcases: tuple = ()   # names of the cases a batch runs (each announced by {"case": name})
+    fmi: int = 2           # the FMI version of the FMUs it calls
 
 
 @dataclass
