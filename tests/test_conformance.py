@@ -1,4 +1,5 @@
-"""FMI 2.0 call conformance of every FMU of both kinds: explicit cases and a seeded fuzz (tests/conformance).
+"""FMI call conformance of every FMU: the FMI 2.0 ones of both kinds and the native FMI 3.0 ones, explicit
+cases and a seeded fuzz (tests/conformance).
 
 The suite runs in its own single-threaded process (``python -m conformance``:
 this pytest process has Dask threads, and the suite forks), which runs each
@@ -22,21 +23,33 @@ import pytest
 from hoverfmu.fmus.compiler import missing_reason
 
 TESTS = Path(__file__).resolve().parent
-FUZZ = {"seed": 20240611, "sequences": 338, "batch": 13}
-"""338 sequences: 26 for each of the 13 FMU x interface combinations (5 models x 2 kinds, Co-Simulation,
-and Model Exchange of the 3 native models with states), 13 per child."""
+FUZZ = {"2": {"seed": 20240611, "sequences": 338, "batch": 13}, "3": {"seed": 20240611, "sequences": 104, "batch": 13}}
+"""FMI 2.0: 338 sequences, 26 for each of the 13 FMU x interface combinations (5 models x 2 kinds, Co-Simulation,
+and Model Exchange of the 3 native models with states); FMI 3.0: 104, 13 for each of its 8 (5 models,
+Co-Simulation, and Model Exchange of 3); 13 per child.  The longer FMI 3.0 fuzz is a command-line run
+(docs/fmi-calls.md)."""
+COMBINATIONS = {2: 13, 3: 8}
+DEEP_CALLS = {2: ("fmi2DoStep", "fmi2SetFMUstate", "fmi2DeSerializeFMUstate", "fmi2SerializeFMUstate",
+                  "fmi2SetContinuousStates", "fmi2CompletedIntegratorStep", "fmi2GetDerivatives", "fmi2SetTime",
+                  "fmi2Terminate", "fmi2Reset", "fmi2GetRealStatus"),
+              3: ("fmi3DoStep", "fmi3SetFMUState", "fmi3DeserializeFMUState", "fmi3SerializeFMUState",
+                  "fmi3SetContinuousStates", "fmi3CompletedIntegratorStep", "fmi3GetContinuousStateDerivatives",
+                  "fmi3SetTime", "fmi3Terminate", "fmi3Reset", "fmi3UpdateDiscreteStates",
+                  "fmi3GetNumberOfContinuousStates")}
+"""Per FMI version, functions that succeed only in deep states or after a valid FMU state: each must succeed
+somewhere in the fuzz."""
 MAX_AMBIGUOUS = 0.05
 """At most this share of the sequences may stop early on a reused address (see fuzz.py), so that the fuzz
 still judges nearly everything it runs."""
 
 
 @pytest.fixture(scope="module")
-def results(fmu_dirs, tmp_path_factory):
+def results(every_fmu_dirs, tmp_path_factory):
     reason = missing_reason("linux64")
     if reason is not None:
         pytest.skip(f"{reason}: the FMUs have no FMI front to test")
     work = tmp_path_factory.mktemp("conformance")
-    job = {"fmus": {kind: {name: str(path) for name, path in models.items()} for kind, models in fmu_dirs.items()},
+    job = {"fmus": {kind: {name: str(path) for name, path in models.items()} for kind, models in every_fmu_dirs.items()},
            "work": str(work), "cases": True, "fuzz": FUZZ, "jobs": 2}
     (work / "job.json").write_text(json.dumps(job))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(TESTS), os.environ.get("PYTHONPATH")])))
@@ -47,20 +60,24 @@ def results(fmu_dirs, tmp_path_factory):
     return dict(json.loads((work / "results.json").read_text()), seconds=round(time.monotonic() - started, 1))
 
 
-def _counts(results):
-    tasks = results["tasks"]
+def _counts(results, version):
+    tasks = [t for t in results["tasks"] if t["fmi"] == version]
     statuses = Counter()
     for task in tasks:
         statuses.update(task["statuses"])
-    return {"explicit cases": results["n_cases"], "fuzz sequences": results["n_sequences"],
-            "children": len(tasks) + len(results["reruns"]), "FMI calls": sum(t["calls"] for t in tasks),
-            "value checks": sum(t["checks"] for t in tasks), "statuses": dict(statuses),
-            "exits": dict(Counter(t["exit"] for t in tasks)),
-            "ambiguous sequences": sum(len(t["ambiguous"]) for t in tasks), "seconds": results["seconds"]}
+    return {"explicit cases": results["n_cases"].get(str(version), 0),
+            "fuzz sequences": results["n_sequences"].get(str(version), 0),
+            "children": len(tasks) + sum(1 for t in results["reruns"] if t["fmi"] == version),
+            "FMI calls": sum(t["calls"] for t in tasks), "value checks": sum(t["checks"] for t in tasks),
+            "statuses": dict(statuses), "exits": dict(Counter(t["exit"] for t in tasks)),
+            "ambiguous sequences": sum(len(t["ambiguous"]) for t in tasks),
+            "child CPU seconds": round(sum(t["cpu"] for t in tasks), 1)}
 
 
 def test_no_crash_hang_or_unclean_exit(results):
-    print(json.dumps(_counts(results), indent=1))
+    print(json.dumps({f"FMI {v}.0": _counts(results, v) for v in COMBINATIONS} | {"seconds": results["seconds"]},
+                     indent=1))
+    assert all(results["n_cases"].get(str(v)) for v in COMBINATIONS), results["n_cases"]
     broken = [f"{t['name']}: {t['exit']} ({t['detail'][:500]}) in {t['last_case'] or 'the case'}, "
               f"during {t['last_call']!r}" for t in results["tasks"] + results["reruns"] if t["exit"] != "clean"]
     assert not broken, "\n".join(broken)
@@ -73,23 +90,24 @@ def test_every_call_does_what_the_standard_says(results):
     assert not problems, f"{len(problems)} calls not as expected:\n" + "\n".join(problems[:60])
 
 
-def test_the_suite_reaches_every_function_and_deep_states(results):
+@pytest.mark.parametrize("version", sorted(COMBINATIONS))
+def test_the_suite_reaches_every_function_and_deep_states(results, version):
     """A fuzz that stops exercising deep states would pass for nothing: every interface steps, restores, etc."""
+    tasks = [t for t in results["tasks"] if t["fmi"] == version]
     ok = Counter()
-    for task in results["tasks"]:
+    for task in tasks:
         ok.update(task["ok_calls"])
-    for function in ("fmi2DoStep", "fmi2SetFMUstate", "fmi2DeSerializeFMUstate", "fmi2SerializeFMUstate",
-                     "fmi2SetContinuousStates", "fmi2CompletedIntegratorStep", "fmi2GetDerivatives",
-                     "fmi2SetTime", "fmi2Terminate", "fmi2Reset", "fmi2GetRealStatus"):
+    for function in DEEP_CALLS[version]:
         assert ok[function] > 0, f"no call of {function} succeeded"
     per_combination = Counter()
-    for task in results["tasks"]:
+    advance = {"CS": f"fmi{version}DoStep", "ME": f"fmi{version}SetContinuousStates"}
+    for task in tasks:
         if task["name"].startswith("fuzz batch"):
-            per_combination[task["name"].split("(")[1].rsplit("/", 1)[0]] += task["ok_calls"].get(
-                "fmi2DoStep" if "/CS/" in task["name"] else "fmi2SetContinuousStates", 0)
-    assert len(per_combination) == 13 and all(per_combination.values()), per_combination
-    ambiguous = _counts(results)["ambiguous sequences"]
-    assert ambiguous <= MAX_AMBIGUOUS * results["n_sequences"], ambiguous
+            interface = "CS" if "/CS/" in task["name"] else "ME"
+            per_combination[task["name"].split("(")[1].rsplit("/", 1)[0]] += task["ok_calls"].get(advance[interface], 0)
+    assert len(per_combination) == COMBINATIONS[version] and all(per_combination.values()), per_combination
+    ambiguous = _counts(results, version)["ambiguous sequences"]
+    assert ambiguous <= MAX_AMBIGUOUS * results["n_sequences"][str(version)], ambiguous
 
 
 RUNNER_SELF_TEST = """

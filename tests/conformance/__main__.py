@@ -28,6 +28,7 @@ from collections import Counter
 from pathlib import Path
 
 from . import cases as case_module
+from . import sweep  # noqa: F401 (registers its case)
 from .cases import Trial
 from .cases3 import Trial3
 from .fuzz import fuzz_tasks, single_sequence_tasks
