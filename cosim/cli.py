@@ -48,7 +48,8 @@ def _assignment(text):
 
 
 def _scenario_options(parser):
-    parser.add_argument("scenario", nargs="?", help="TOML scenario file (flags override it)")
+    parser.add_argument("scenario", nargs="?", metavar="FILE",
+                        help="TOML scenario file (flags override it); for run also a TOML system file or an SSP file")
     parser.add_argument("--species", choices=SPECIES)
     parser.add_argument("--coefficients", choices=COEFFICIENT_SETS,
                         help="hawkmoth: 'default' = authors' code values, 'table' = paper Table II")
@@ -222,7 +223,58 @@ def _progress(total):
     return update
 
 
+SCENARIO_ONLY = ("species", "coefficients", "controller", "objective", "pid_gains", "w0", "delay", "noise_var", "seed",
+                 "wiring", "native", "fmi", "fmu_dir", "controller_fmu", "connect")
+
+
+def _run_system(args, solver):
+    """``run SYSTEM.toml|SYSTEM.ssp``: any system of FMUs from a file (hoverfmu.cosim.hover.systems)."""
+    from hoverfmu.cosim.hover.systems import SystemFileError, load_system, summary_of, write_system_run
+    from hoverfmu.cosim.master.execution import simulate, step_count
+    from hoverfmu.cosim.master.slave import FmuCallError
+    from hoverfmu.cosim.master.system import InvalidSystemError
+
+    given = [name for name in SCENARIO_ONLY if getattr(args, name, None) not in (None, [], False)]
+    if solver != "co-simulation" or given:
+        what = "the reference solver" if solver != "co-simulation" else f"--{given[0].replace('_', '-')}"
+        raise UsageError(f"{what} applies to scenarios; {args.scenario} is a system file, which names its own FMUs")
+    try:
+        with load_system(args.scenario, args.step, args.t_end, args.record_every, args.param) as loaded:
+            progress = _progress(step_count(loaded.t_end, loaded.step))
+            result = simulate(loaded.system, loaded.fmu_paths, loaded.step, loaded.t_end, loaded.record_every,
+                              progress)
+            summary = summary_of(result, loaded)
+    except (SystemFileError, InvalidSystemError, FileNotFoundError) as error:
+        raise UsageError(str(error)) from None
+    except FmuCallError as error:  # an FMU rejected its set-up
+        raise UsageError(_call_error(error)) from None
+    write_system_run(args.out, result, summary, f"{Path(args.scenario).name} ({solver})", args.plot)
+    print(f"{solver}: {summary['status']}, {len(result.columns) - 1} columns, {summary['steps']} steps in "
+          f"{summary['wall_time_s']:.2f} s -> {args.out}")
+    if summary["status"] != "ok":
+        print(f"hoverfmu: {summary['message']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _call_error(error):
+    """The one line of an FmuCallError at set-up; an instantiation that fails without a word says the likely why."""
+    text = str(error)
+    if "Instantiate" in error.function and error.reason == "no message logged":
+        text += " (an FMU refuses to instantiate when the GUID or instantiationToken of its model description " \
+                "is not its binary's)"
+    return text
+
+
 def _run(args, solver):
+    from hoverfmu.cosim.hover.systems import is_system_file
+
+    if args.scenario and is_system_file(args.scenario):
+        return _run_system(args, solver)
+    return _run_scenario(args, solver)
+
+
+def _run_scenario(args, solver):
     from hoverfmu.cosim.hover.api import reference, run
     from hoverfmu.cosim.master.execution import step_count
     from hoverfmu.cosim.hover.results import write_run
@@ -235,7 +287,9 @@ def _run(args, solver):
             result, summary = run(scenario, args.fmu_dir, _progress(step_count(scenario.t_end, scenario.step)))
         else:
             result, summary = reference(scenario)
-    except (FmuCallError, InvalidSystemError) as error:  # an FMU rejected its set-up, or does not fit: bad input
+    except FmuCallError as error:  # an FMU rejected its set-up: bad input
+        raise UsageError(_call_error(error)) from None
+    except InvalidSystemError as error:  # the system does not fit its FMUs
         raise UsageError(str(error)) from None
     except FileNotFoundError as error:
         raise UsageError(str(error)) from None

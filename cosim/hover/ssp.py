@@ -29,6 +29,7 @@ from fmpy import read_model_description
 from hoverfmu.cosim.master.functions import GaussianNoise, TransportDelay
 from hoverfmu.cosim.hover.results import atomic_path
 from hoverfmu.cosim.hover.scenario import ScenarioError
+from hoverfmu.cosim.hover.systems import HOVERFMU_ANNOTATION, HOVERFMU_NS
 from hoverfmu.cosim.master.system import Component, Connection, SystemDescription, split_name
 from hoverfmu.fmus.common.variables import UNITS, xml_value
 
@@ -36,7 +37,8 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
       "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
-      "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
+      "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+      "hoverfmu": HOVERFMU_NS}
 for _prefix, _uri in NS.items():
     ElementTree.register_namespace(_prefix, _uri)
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -152,13 +154,20 @@ def _openmodelica_annotation(annotations):
     return ElementTree.SubElement(annotation, _q("oms", "Annotations"))
 
 
-def _system_annotations(ssd_system, scenario):
+def _system_annotations(ssd_system, scenario, system):
     """OMSimulator's fixed-step master on the System (its tolerances are for variable-step solvers,
-    which it does not use here)."""
+    which it does not use here), and hoverfmu's own: the recorded columns and the bounds, which SSP has
+    no place for (``hoverfmu run FILE.ssp`` reads them back; other tools skip an annotation they do not know)."""
     annotations = ElementTree.SubElement(ssd_system, _q("ssd", "Annotations"))
     information = ElementTree.SubElement(_openmodelica_annotation(annotations), _q("oms", "SimulationInformation"))
     ElementTree.SubElement(information, _q("oms", "FixedStepMaster"), description="oms-ma",
                            stepSize=repr(float(scenario.step)), absoluteTolerance="0.0001", relativeTolerance="0.0001")
+    ours = ElementTree.SubElement(annotations, _q("ssc", "Annotation"), type=HOVERFMU_ANNOTATION)
+    record = ElementTree.SubElement(ours, _q("hoverfmu", "Record"))
+    for column, variable in system.observed.items():
+        ElementTree.SubElement(record, _q("hoverfmu", "Column"), column=column, variable=variable)
+    for variable, magnitude in system.bounds.items():
+        ElementTree.SubElement(record, _q("hoverfmu", "Bound"), variable=variable, magnitude=repr(float(magnitude)))
 
 
 def system_structure(scenario, system, descriptions):
@@ -181,7 +190,7 @@ def system_structure(scenario, system, descriptions):
         (start, start_var), (end, end_var) = split_name(connection.source), split_name(connection.target)
         ElementTree.SubElement(connections, _q("ssd", "Connection"), startElement=start, startConnector=start_var,
                                endElement=end, endConnector=end_var)
-    _system_annotations(ssd_system, scenario)
+    _system_annotations(ssd_system, scenario, system)
     if used:
         _units(root, used)
     _default_experiment(root, scenario)
