@@ -69,6 +69,11 @@ def _scenario_options(parser):
     parser.add_argument("--wiring", choices=WIRINGS)
     parser.add_argument("--param", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
                         help="override an FMU parameter, e.g. plant.kd1=0.035 or K=5000")
+    parser.add_argument("--controller-fmu", type=Path, dest="controller_fmu", metavar="FILE.fmu",
+                        help="a controller FMU from outside in place of hoverfmu's (with --connect)")
+    parser.add_argument("--connect", action="append", default=None, metavar="SOURCE=TARGET",
+                        help="one connection of the controller FMU, e.g. plant.z=controller.altitude or "
+                             "controller.u=plant.tau (repeatable)")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
@@ -191,10 +196,19 @@ def _verification_commands(commands):
     _fmi_option(ssp)
 
 
+OWN_CONTROLLER_ONLY = ("controller", "objective", "pid_gains", "wiring")
+
+
 def _scenario(args):
     options = {name: getattr(args, name, None) for name in (
         "species", "coefficients", "controller", "objective", "pid_gains", "w0", "t_end", "step",
-        "delay", "noise_var", "seed", "record_every", "wiring", "native", "fmi")}
+        "delay", "noise_var", "seed", "record_every", "wiring", "native", "fmi", "controller_fmu", "connect")}
+    if options["controller_fmu"] is not None:
+        options["controller_fmu"] = str(options["controller_fmu"])
+        given = [name for name in OWN_CONTROLLER_ONLY if options[name] is not None]
+        if given:
+            raise UsageError(f"--{given[0].replace('_', '-')} chooses among hoverfmu's controllers; with "
+                             "--controller-fmu the FMU is the controller and --connect its wiring")
     params = dict(args.param)
     if args.scenario:
         return load_scenario(args.scenario, params=params, **options)
@@ -202,6 +216,9 @@ def _scenario(args):
 
 
 def _title(scenario, solver):
+    if scenario.controller_fmu is not None:
+        return (f"{scenario.species}, controller {Path(scenario.controller_fmu).name}, w0 = {scenario.w0} m/s"
+                f"{f', delay {scenario.delay} s' if scenario.delay else ''} ({solver})")
     return (f"{scenario.species}, {scenario.controller}"
             f"{' J=' + scenario.objective if scenario.controller == 'es' else ''}, w0 = {scenario.w0} m/s"
             f"{f', delay {scenario.delay} s' if scenario.delay else ''}"
@@ -225,6 +242,7 @@ def _progress(total):
 
 SCENARIO_ONLY = ("species", "coefficients", "controller", "objective", "pid_gains", "w0", "delay", "noise_var", "seed",
                  "wiring", "native", "fmi", "fmu_dir", "controller_fmu", "connect")
+"""Options of ``run`` that a system file does not take (it names its own FMUs, parameters and wiring)."""
 
 
 def _run_system(args, solver):
@@ -282,6 +300,9 @@ def _run_scenario(args, solver):
     from hoverfmu.cosim.master.system import InvalidSystemError
 
     scenario = _scenario(args)
+    if solver != "co-simulation" and scenario.controller_fmu is not None:
+        raise UsageError("the reference solver solves hoverfmu's own controllers' equations; a controller FMU from "
+                         "outside has none it can solve (co-simulate it with run)")
     try:
         if solver == "co-simulation":
             result, summary = run(scenario, args.fmu_dir, _progress(step_count(scenario.t_end, scenario.step)))

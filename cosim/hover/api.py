@@ -29,6 +29,11 @@ def run(scenario, fmu_dir=None, progress=None, pool=None):
 def reference(scenario, **solver_options):
     """Solve ``scenario`` with the monolithic reference solver; return (RunResult, summary)."""
     from hoverfmu.cosim.hover.reference_solver import reference_solve
+    from hoverfmu.cosim.hover.scenario import ScenarioError
+
+    if scenario.controller_fmu is not None:
+        raise ScenarioError("the reference solver solves hoverfmu's own controllers' equations; a controller FMU "
+                            "from outside has none it can solve (co-simulate it with run)")
 
     result = reference_solve(scenario.setup, **solver_options)
     return result, summarize(result, scenario.setup)

@@ -92,7 +92,10 @@ def write_plot(path, result, title, frequency=None):
     t = result.column("time")
     every = max(1, len(t) // 20000)  # enough points for a figure, not more
     panels = [("z", "z [m] (positive down)"), ("w", "w [m/s]"), ("lift_to_weight", "L/(mg)")]
-    panels.append(("tau_hat", "tau_hat [rad/s^2]") if "tau_hat" in result.columns else ("U", "U [N m]"))
+    if "tau_hat" in result.columns or "U" in result.columns:
+        panels.append(("tau_hat", "tau_hat [rad/s^2]") if "tau_hat" in result.columns else ("U", "U [N m]"))
+    else:  # a controller FMU from outside: its first output
+        panels += [(c, c) for c in result.columns if c.startswith("controller.")][:1]
     figure, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 8))
     for axis, (name, label) in zip(axes, panels):
         values = result.column(name)

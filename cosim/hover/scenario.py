@@ -12,6 +12,7 @@ variable tables (``fmus/common/variables.py``), the same checks the FMUs make.
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from math import isfinite
+from pathlib import Path
 from types import MappingProxyType
 
 from hoverfmu.cosim.hover import paper
@@ -86,6 +87,8 @@ class Scenario:
     native: bool = False
     params: dict = field(default_factory=dict)
     fmi: int = DEFAULT_FMI
+    controller_fmu: str | None = None
+    connect: tuple | None = None
 
     def __post_init__(self):
         _check_choice("species", self.species, SPECIES)
@@ -130,7 +133,27 @@ class Scenario:
             raise ScenarioError(f"t_end ({self.t_end!r} s) must be a whole number of steps ({self.step!r} s)")
         if not isinstance(self.params, dict):
             raise ScenarioError("params must be a table of NAME = VALUE")
-        object.__setattr__(self, "setup", resolve(self))  # not a field: derived, and checked now
+        self._check_controller_fmu()
+        object.__setattr__(self, "setup", resolve(self))
+
+    def _check_controller_fmu(self):
+        """controller_fmu as an absolute path and connect as ('SOURCE=TARGET', ...), or both None."""
+        from hoverfmu.cosim.hover.controller_fmu import parse_connect
+
+        if self.controller_fmu is None:
+            if self.connect:
+                raise ScenarioError("connect maps the ports of a controller FMU: give controller_fmu "
+                                    "(--controller-fmu FILE.fmu) too")
+            object.__setattr__(self, "connect", None)
+            return
+        if not isinstance(self.controller_fmu, (str, Path)) or not str(self.controller_fmu):
+            raise ScenarioError(f"controller_fmu must be the path of an .fmu file, got {self.controller_fmu!r}")
+        object.__setattr__(self, "controller_fmu", str(Path(self.controller_fmu).expanduser().resolve()))
+        pairs = parse_connect(self.connect or (), ScenarioError)
+        if not pairs:
+            raise ScenarioError("a controller FMU needs its ports mapped onto the loop's: one --connect SOURCE=TARGET "
+                                "per connection (e.g. plant.z=controller.altitude, controller.u=plant.tau)")
+        object.__setattr__(self, "connect", tuple(f"{a}={b}" for a, b in pairs))  # not a field: derived, and checked now
 
     def __reduce__(self):  # pickle the options only; the set-up is resolved again
         return (Scenario, tuple(getattr(self, f.name) for f in fields(self)))
@@ -141,6 +164,10 @@ class Scenario:
         options = asdict(self)
         if options["fmi"] == DEFAULT_FMI:
             del options["fmi"]
+        if options["controller_fmu"] is None:  # hoverfmu's own controller: as it was recorded before
+            del options["controller_fmu"], options["connect"]
+        else:  # one text, so that a sweep's table holds it in one column
+            options["connect"] = ", ".join(options["connect"])
         return options
 
     def with_options(self, **options):
@@ -168,9 +195,25 @@ def read_toml(path, what, error_class):
         raise error_class(f"cannot read {what} file {path}: {error.strerror}") from None
 
 
+def _controller_table(table, path):
+    """{controller_fmu, connect} of a scenario file's [controller_fmu] table: ``path`` (relative to the file)
+    and ``connect = ["plant.z=controller.altitude", ...]``."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"[controller_fmu] in {path} must be a table: path = \"FILE.fmu\", connect = [...]")
+    unknown = sorted(set(table) - {"path", "connect"})
+    if unknown:
+        raise ScenarioError(f"unknown key(s) {', '.join(unknown)} in [controller_fmu] of {path}; it takes path and "
+                            "connect")
+    if not isinstance(table.get("path"), str):
+        raise ScenarioError(f"[controller_fmu] in {path} needs path = \"FILE.fmu\" (relative to the file)")
+    return {"controller_fmu": str(Path(path).parent / table["path"]), "connect": table.get("connect")}
+
+
 def load_scenario(path, **overrides):
     """Read a TOML scenario file; ``overrides`` (CLI flags) win over its values."""
     table = read_toml(path, "scenario", ScenarioError)
+    if "controller_fmu" in table:
+        table.update(_controller_table(table.pop("controller_fmu"), path))
     known = {f.name for f in fields(Scenario)}
     unknown = sorted(set(table) - known)
     if unknown:
@@ -210,12 +253,14 @@ class Setup:
 
     @property
     def models(self):
-        """The model names of the system's FMUs."""
-        return tuple(dict.fromkeys(c.model for c in self.system.components))
+        """The model names of the system's hoverfmu FMUs (a controller FMU from outside is its own path)."""
+        return tuple(dict.fromkeys(c.model for c in self.system.components if not c.model.endswith(".fmu")))
 
     @property
     def columns(self):
         """Columns of trace.csv after time, identical for co-simulation and reference."""
+        if self.scenario.controller_fmu is not None:
+            return tuple(self.system.observed)
         return PLANT_COLUMNS + CONTROLLER_COLUMNS[self.scenario.controller] + ("sensed",)
 
 
@@ -322,8 +367,62 @@ def _feedback(scenario):
     return "lift_to_weight", "J_in"
 
 
+def _split_params(scenario, plant_declared):
+    """(plant params, controller FMU params) of a scenario with a controller FMU: 'plant.X', 'controller.X', or a
+    bare name, the plant's when it declares one."""
+    plant, controller = {}, {}
+    for name, value in scenario.params.items():
+        component, dot, variable = name.partition(".")
+        if dot and component == "plant":
+            if variable not in plant_declared:
+                raise ScenarioError(f"unknown parameter {name!r}")
+            plant[variable] = value
+        elif dot and component == "controller":
+            controller[variable] = value
+        elif dot:
+            raise ScenarioError(f"unknown parameter {name!r}: write plant.NAME or controller.NAME")
+        elif name in plant_declared:
+            plant[name] = value
+        else:
+            controller[name] = value
+    return plant, controller
+
+
+def _resolve_controller_fmu(scenario):
+    """The :class:`Setup` of a scenario whose controller is an FMU from outside (hoverfmu.cosim.hover.controller_fmu)."""
+    from hoverfmu.cosim.hover import controller_fmu as foreign
+    from hoverfmu.fmus.models import model_class
+
+    plant_declared = declared_parameters("FlappingPlant")
+    plant, _ = _defaults(scenario)
+    given_plant, given_controller = _split_params(scenario, plant_declared)
+    for name, value in given_plant.items():
+        plant[name] = _convert(f"plant.{name}", value, plant_declared[name])
+    for name, value in plant.items():
+        why = value_error(plant_declared[name], value)
+        if why is not None:
+            raise ScenarioError(why)
+    fmi, description = foreign.read_description(scenario.controller_fmu, ScenarioError)
+    pairs = foreign.parse_connect(scenario.connect, ScenarioError)
+    plant_ports = {v.name: v.causality for v in model_class("FlappingPlant").VARIABLES}
+    foreign.check_mapping(pairs, scenario.controller_fmu, description, plant_ports, ScenarioError)
+    controller = foreign.parameters(given_controller, fmi, description, ScenarioError)
+    observed = {c: f"plant.{c}" for c in PLANT_COLUMNS}
+    observed.update(foreign.recorded(pairs, fmi, description))
+    system = SystemDescription(
+        components=(Component("plant", "FlappingPlant", dict(plant)),
+                    Component("controller", scenario.controller_fmu, controller)),
+        connections=foreign.connections(pairs, scenario.delay, scenario.noise_var, scenario.seed),
+        observed=observed, bounds={"plant.z": Z_BOUND})
+    sensed = observed.get("sensed", "")
+    return Setup(scenario, MappingProxyType(plant), MappingProxyType(controller), scenario.controller_fmu,
+                 plant["f"], "z", sensed.partition(".")[2], system)
+
+
 def resolve(scenario):
     """The :class:`Setup` of a scenario (``Scenario.setup`` holds it; call this only to rebuild one)."""
+    if scenario.controller_fmu is not None:
+        return _resolve_controller_fmu(scenario)
     controller_model = MODEL_OF[scenario.controller]
     plant, controller = _parameters(scenario, controller_model)
     feedback, feedback_input = _feedback(scenario)
