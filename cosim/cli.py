@@ -179,12 +179,28 @@ def _verification_commands(commands):
     which.add_argument("--scenario", action="extend", nargs="+", metavar="NAME",
                        help="stored traces by name (one or more; repeatable)")
     which.add_argument("--all", action="store_true", help="every stored trace")
+    which.add_argument("--fmu", type=Path, metavar="FILE.fmu",
+                       help="any FMU: its DefaultExperiment against the reference results it carries (fmi-ls-ref), "
+                            "or against --reference")
     verify.add_argument("--step", type=_number,
                         help="communication step, s (default: each trace's, 2e-3 ES and open loop, 2.5e-4 PID "
                              "and the diverging loop)")
     verify.add_argument("--convergence", action="store_true",
                         help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
                              "hawkmoth_es_z2_w0_0.2)")
+    verify.add_argument("--reference", type=Path, metavar="REF.csv",
+                        help="with --fmu: reference results in the FMI cross-check layout (an _ref.opt beside it gives "
+                             "the experiment)")
+    verify.add_argument("--input", type=Path, metavar="IN.csv", help="with --reference: the input CSV")
+    verify.add_argument("--rtol", type=_number, default=None, help="with --fmu: relative tolerance (default 1e-3)")
+    verify.add_argument("--atol", type=_number, default=None,
+                        help="with --fmu: absolute tolerance, times each signal's max|y_ref| (default 1e-4)")
+    verify.add_argument("--controller-fmu", type=Path, dest="controller_fmu", metavar="FILE.fmu",
+                        help="with --scenario/--all: this controller FMU in place of hoverfmu's (with --connect)")
+    verify.add_argument("--connect", action="append", default=None, metavar="SOURCE=TARGET",
+                        help="one connection of the controller FMU (repeatable)")
+    verify.add_argument("--param", type=_assignment, action="append", default=[], metavar="controller.NAME=VALUE",
+                        help="a parameter of the controller FMU (repeatable)")
     verify.add_argument("--traces", type=Path, help="folder of stored traces (default: the repository's traces/)")
     verify.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
     _native_option(verify)
@@ -475,12 +491,41 @@ def _regenerate_traces(args):
     return 0
 
 
+def _verify_fmu(args):
+    """``verify --fmu FILE.fmu [--reference REF.csv [--input IN.csv]]``: any FMU against reference results."""
+    from hoverfmu.cosim.master.slave import FmuCallError
+    from hoverfmu.cosim.master.system import InvalidSystemError
+    from hoverfmu.cosim.verification import fmu_reference
+
+    given = [flag for flag, value in (("--convergence", args.convergence), ("--controller-fmu", args.controller_fmu),
+                                      ("--connect", args.connect), ("--param", args.param),
+                                      ("--native", args.native), ("--fmi", args.fmi), ("--fmu-dir", args.fmu_dir),
+                                      ("--traces", args.traces)) if value]
+    if given:
+        raise UsageError(f"{given[0]} goes with the stored traces (--scenario, --all), not with --fmu")
+    rtol = fmu_reference.RTOL if args.rtol is None else args.rtol
+    atol = fmu_reference.ATOL if args.atol is None else args.atol
+    try:
+        experiment, deviations, source = fmu_reference.verify_fmu(args.fmu, args.reference, args.input, args.step,
+                                                                  None, rtol, atol)
+    except (fmu_reference.ReferenceError_, InvalidSystemError) as error:
+        raise UsageError(str(error)) from None
+    except FmuCallError as error:
+        raise UsageError(_call_error(error)) from None
+    print(fmu_reference.table(args.fmu, experiment, deviations, source, rtol, atol))
+    return 0 if all(d.passed for d in deviations) else 1
+
+
 def _verify(args):
     from hoverfmu.cosim.master.system import InvalidSystemError
     from hoverfmu.cosim.verification import verify
     from hoverfmu.cosim.hover.fmu_store import fmu_paths
     from hoverfmu.cosim.verification.traces import TRACES_DIR, stored_names
 
+    if args.fmu is not None:
+        return _verify_fmu(args)
+    if args.reference is not None or args.input is not None or args.rtol is not None or args.atol is not None:
+        raise UsageError("--reference, --input, --rtol and --atol go with --fmu FILE.fmu")
     folder = args.traces or TRACES_DIR
     step = args.step  # None: each trace at its scenario's step
     if step is not None and step <= 0:
@@ -504,10 +549,23 @@ def _verify(args):
                                                                          fmu_dir=args.fmu_dir, native=native,
                                                                          fmi=fmi)))
             return 0
-        results = verify.verify(names, step, folder, args.fmu_dir, native, fmi)
+        controller = None
+        if args.controller_fmu is not None:
+            if args.convergence:
+                raise UsageError("--convergence runs hoverfmu's own controllers; verify a controller FMU with "
+                                 "--scenario or --all")
+            controller = {"controller_fmu": str(args.controller_fmu), "connect": args.connect,
+                          "params": {name if name.startswith("controller.") else f"controller.{name}": value
+                                     for name, value in args.param}}
+        elif args.connect or args.param:
+            raise UsageError("--connect and --param go with --controller-fmu FILE.fmu")
+        results = verify.verify(names, step, folder, args.fmu_dir, native, fmi, controller)
     except (verify.VerifyError, FileNotFoundError, InvalidSystemError) as error:
         raise UsageError(str(error)) from None
-    print(verify.table(results, step, ("native" if native else "pythonfmu") + (" FMI 3.0" if fmi == 3 else "")))
+    kind = ("native" if native else "pythonfmu") + (" FMI 3.0" if fmi == 3 else "")
+    if controller is not None:
+        kind += f", controller {args.controller_fmu.name}"
+    print(verify.table(results, step, kind))
     return 0 if verify.all_passed(results) else 1
 
 

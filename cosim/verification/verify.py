@@ -142,13 +142,32 @@ class Diverged(Exception):
         self.signals = signals  # (t, z, w) recorded up to the divergence
 
 
-def cosimulate(trace, step, fmu_dir=None, native=False, fmi=2):
-    """(t, z, w) of the co-simulation of a trace's scenario at ``step`` (``native``: the native FMUs),
-    on the common grid; :class:`Diverged` when the run diverged."""
+def with_controller(scenario, controller):
+    """``scenario`` with a controller FMU from outside in place of its controller: ``controller`` =
+    {"controller_fmu": path, "connect": [...], "params": {"controller.NAME": value}}.  The scenario's plant
+    parameters are kept, its controller's dropped (they are hoverfmu's controller's)."""
+    from hoverfmu.cosim.hover.scenario import Scenario
+    from hoverfmu.fmus.models import parameters
+
+    plant = parameters("FlappingPlant")
+    options = scenario.to_dict()
+    options["params"] = {name: value for name, value in options["params"].items()
+                         if name.startswith("plant.") or ("." not in name and name in plant)}
+    options["params"].update(controller.get("params", {}))
+    options.update(controller_fmu=controller["controller_fmu"], connect=controller["connect"])
+    return Scenario(**options)
+
+
+def cosimulate(trace, step, fmu_dir=None, native=False, fmi=2, controller=None):
+    """(t, z, w) of the co-simulation of a trace's scenario at ``step`` (``native``: the native FMUs;
+    ``controller``: a controller FMU in place of the scenario's, :func:`with_controller`), on the common
+    grid; :class:`Diverged` when the run diverged."""
     from hoverfmu.cosim.hover.api import run
 
     every, _ = grid_ratio(step)
     scenario = trace.scenario.with_options(step=step, record_every=every, native=native, fmi=fmi)
+    if controller is not None:
+        scenario = with_controller(scenario, controller)
     result, summary = run(scenario, fmu_dir)
     signals = result.column("time"), result.column("z"), result.column("w")
     if summary["status"] != "ok":
@@ -167,7 +186,7 @@ def default_step(trace):
     return trace.scenario.step
 
 
-def verify_one(trace, step, fmu_dir=None, native=False, fmi=2):
+def verify_one(trace, step, fmu_dir=None, native=False, fmi=2, controller=None):
     """(name, checks, note) of one stored trace.
 
     ``step`` None: the step of the trace's scenario.  A run that diverges fails every check, unless
@@ -176,7 +195,7 @@ def verify_one(trace, step, fmu_dir=None, native=False, fmi=2):
     where the trace does fails every check."""
     step = default_step(trace) if step is None else step
     try:
-        signals = cosimulate(trace, step, fmu_dir, native, fmi)
+        signals = cosimulate(trace, step, fmu_dir, native, fmi, controller)
     except Diverged as error:
         if trace.failed_at_s is None:
             return trace.name, failed_checks(), f"co-simulation diverged: {error}"
@@ -193,13 +212,17 @@ def verify_one(trace, step, fmu_dir=None, native=False, fmi=2):
     return trace.name, compare(trace, *signals), ""
 
 
-def verify(names, step, folder=TRACES_DIR, fmu_dir=None, native=False, fmi=2):
+def verify(names, step, folder=TRACES_DIR, fmu_dir=None, native=False, fmi=2, controller=None):
     """[(name, [Check, ...], note)] for the stored traces ``names`` at communication step ``step``
-    (None: each at its controller's default step), with the ``native`` or the pythonfmu FMUs."""
+    (None: each at its controller's default step), with the ``native`` or the pythonfmu FMUs, and
+    ``controller`` (:func:`with_controller`) in place of the scenarios' controllers when given."""
     if step is not None:
         grid_ratio(step)  # reject a bad step before any run
     traces = [load(name, folder) for name in names]
-    return [verify_one(trace, step, fmu_dir, native, fmi) for trace in traces]
+    if controller is not None:  # a mapping that does not fit is bad input, before any run
+        for trace in traces:
+            with_controller(trace.scenario, controller)
+    return [verify_one(trace, step, fmu_dir, native, fmi, controller) for trace in traces]
 
 
 def load(name, folder=TRACES_DIR):

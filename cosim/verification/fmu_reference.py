@@ -1,0 +1,347 @@
+"""Verify any FMU against reference results (``hoverfmu verify --fmu FILE.fmu``).
+
+The reference is the one the FMU carries, as the FMI layered standard for reference results
+(``org.fmi-standard.fmi-ls-ref``) lays it out: ``extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml``
+names a CSV of role ``result`` and, when the experiment has inputs, one of role ``testcase`` (the
+input).  Or it is given as files in the layout of the FMI cross-check: ``--reference <Model>_ref.csv``,
+``--input <Model>_in.csv``, and the experiment in ``<Model>_ref.opt`` beside the reference
+(``StartTime``, ``StopTime``, ``StepSize`` lines); else the FMU's DefaultExperiment.
+
+**The run.**  The FMU runs its experiment in Co-Simulation with its start values, at fixed steps
+h from the start time: at each communication point t_k the inputs of t_k are set, the outputs read
+(the row of t_k), and the FMU stepped to t_k + h: the order in which
+:mod:`hoverfmu.cosim.verification.reference_results` produced hoverfmu's own results.  The inputs at
+t_k come from the input CSV: a Float input linear between its rows, any other type held from the
+last row at or before t_k (a time given twice is an event: the later row holds after it).
+
+**The comparison.**  The run is interpolated at the reference's times (linearly for a Float, the
+last value before for any other type) and every column of the reference is checked at every row:
+
+    |y(t) - y_ref(t)| <= atol * s + rtol * |y_ref(t)|,     s = max |y_ref| over the run,
+
+the relative-and-absolute band of the FMI cross-check rules, with the absolute part taken relative
+to the signal's own scale s so that one pair of numbers serves signals of any unit; a signal that
+is zero throughout is held to atol in its own unit (s = 1), and a constant one to
+(atol + rtol) |c|.  Defaults: rtol = 1e-3, atol = 1e-4 (``--rtol``, ``--atol``).  A non-finite value
+of the run fails its column.
+"""
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+
+RTOL = 1e-3
+ATOL = 1e-4
+LS_FOLDER = "extra/org.fmi-standard.fmi-ls-ref"
+MANIFEST = f"{LS_FOLDER}/fmi-ls-manifest.xml"
+
+
+class ReferenceError_(ValueError):
+    """Bad verification input (no reference, a column the FMU has not, an unusable experiment); one line."""
+
+
+@dataclass
+class Table:
+    """A CSV of the cross-check layout: ``columns`` (time first) and ``data`` (rows), from ``source``."""
+
+    columns: list
+    data: np.ndarray
+    source: str
+
+
+@dataclass
+class Reference:
+    """What an FMU is verified against: the result, the input (or None) and the experiment (None: the FMU's)."""
+
+    result: Table
+    inputs: Table | None
+    start: float | None = None
+    stop: float | None = None
+    step: float | None = None
+
+
+@dataclass
+class Deviation:
+    """The worst point of one variable: its deviation and the band there (``ratio`` = deviation / band)."""
+
+    variable: str
+    ratio: float
+    time: float
+    value: float
+    reference: float
+    band: float
+
+    @property
+    def passed(self):
+        return bool(self.ratio <= 1.0)  # NaN fails
+
+
+def read_table(text, source):
+    """A :class:`Table` from CSV text: a header of names (quoted or not), then numbers; 'true'/'false' read as 1/0."""
+    rows = list(csv.reader(line for line in text.splitlines() if line.strip()))
+    if len(rows) < 2:
+        raise ReferenceError_(f"{source}: a CSV needs a header and at least one row")
+    columns = [name.strip() for name in rows[0]]
+    if not columns or columns[0].lower() != "time":
+        raise ReferenceError_(f"{source}: the first column must be time, not {columns[0]!r}")
+    values = []
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != len(columns):
+            raise ReferenceError_(f"{source}: line {number} has {len(row)} values for {len(columns)} columns")
+        try:
+            values.append([1.0 if v.strip().lower() == "true" else 0.0 if v.strip().lower() == "false" else float(v)
+                           for v in row])
+        except ValueError:
+            raise ReferenceError_(f"{source}: line {number} holds a value that is not a number") from None
+    data = np.array(values)
+    if np.any(np.diff(data[:, 0]) < 0):
+        raise ReferenceError_(f"{source}: the times must not decrease")
+    return Table(columns, data, source)
+
+
+def _read_opt(path):
+    """(start, stop, step) of a cross-check .opt file (lines 'Key, value'); None where a key is missing."""
+    found = {}
+    for line in Path(path).read_text().splitlines():
+        key, sep, value = line.partition(",")
+        if sep:
+            try:
+                found[key.strip()] = float(value)
+            except ValueError:
+                raise ReferenceError_(f"{path}: {key.strip()} = {value.strip()!r} is not a number") from None
+    return found.get("StartTime"), found.get("StopTime"), found.get("StepSize")
+
+
+def carried_reference(fmu):
+    """The :class:`Reference` an FMU carries (fmi-ls-ref), or a ReferenceError_ saying it has none."""
+    import zipfile
+
+    try:
+        archive = zipfile.ZipFile(fmu)
+    except FileNotFoundError:
+        raise ReferenceError_(f"FMU not found: {fmu}") from None
+    except (zipfile.BadZipFile, OSError) as error:
+        raise ReferenceError_(f"{fmu} is not an FMU: {error}") from None
+    with archive:
+        if MANIFEST not in archive.namelist():
+            raise ReferenceError_(f"{Path(fmu).name} carries no reference results ({MANIFEST}); give --reference "
+                                  "REF.csv [--input IN.csv]")
+        try:
+            manifest = ElementTree.fromstring(archive.read(MANIFEST))
+        except ElementTree.ParseError as error:
+            raise ReferenceError_(f"{Path(fmu).name}: {MANIFEST} is not well-formed XML: {error}") from None
+        files = {}
+        for related in manifest.iter():
+            if related.tag.rsplit("}", 1)[-1] == "Related" and related.get("role") in ("result", "testcase"):
+                member = f"{LS_FOLDER}/{related.get('source')}"
+                if member not in archive.namelist():
+                    raise ReferenceError_(f"{Path(fmu).name}: the manifest names {member}, which the FMU lacks")
+                files[related.get("role")] = read_table(archive.read(member).decode("utf-8", "replace"),
+                                                        f"{Path(fmu).name}:{member}")
+    if "result" not in files:
+        raise ReferenceError_(f"{Path(fmu).name}: its fmi-ls-ref manifest names no result (role \"result\")")
+    return Reference(files["result"], files.get("testcase"))
+
+
+def reference_files(reference, inputs=None):
+    """The :class:`Reference` of files in the cross-check layout (the experiment from <Model>_ref.opt or <Model>.opt
+    beside the reference, when there is one)."""
+    def table(path):
+        try:
+            return read_table(Path(path).read_text(), str(path))
+        except FileNotFoundError:
+            raise ReferenceError_(f"file not found: {path}") from None
+        except (OSError, UnicodeDecodeError) as error:
+            raise ReferenceError_(f"cannot read {path}: {error}") from None
+
+    found = Reference(table(reference), table(inputs) if inputs is not None else None)
+    path = Path(reference)
+    stem = path.stem[:-len("_ref")] if path.stem.endswith("_ref") else path.stem
+    for opt in (path.with_name(f"{stem}_ref.opt"), path.with_name(f"{stem}.opt")):
+        if opt.is_file():
+            found.start, found.stop, found.step = _read_opt(opt)
+            break
+    return found
+
+
+# --- the run -----------------------------------------------------------------------------------
+
+def _input_values(table, t, discrete):
+    """The inputs' values at the times ``t`` (one row each): linear for a Float column, else held."""
+    times = table.data[:, 0]
+    after = np.searchsorted(times, t, side="right") - 1  # the last row at or before t (the later one of an event)
+    held = table.data[np.clip(after, 0, len(times) - 1), 1:]
+    values = held.copy()
+    for j in range(values.shape[1]):
+        if not discrete[j]:
+            column = table.data[:, 1 + j]
+            later = np.clip(after + 1, 0, len(times) - 1)
+            span = times[later] - times[np.clip(after, 0, None)]
+            share = np.where(span > 0, (t - times[np.clip(after, 0, None)]) / np.where(span > 0, span, 1.0), 0.0)
+            values[:, j] = np.where(after < 0, column[0],
+                                    column[np.clip(after, 0, None)] + share * (column[later] - column[np.clip(after, 0, None)]))
+    return values
+
+
+def run(fmu, reference, step=None, stop=None):
+    """(times, {column: values}, experiment) of the FMU's run for ``reference`` (module docstring); ``step`` and
+    ``stop`` override the reference's and the FMU's experiment."""
+    import ctypes
+
+    from hoverfmu.cosim.master import fmi_types
+    from hoverfmu.cosim.master.slave import FmuSlave
+
+    slave = FmuSlave(fmu, "fmu")
+    try:
+        description = slave.description
+        default = description.defaultExperiment
+        start = reference.start if reference.start is not None else float(getattr(default, "startTime", None) or 0.0)
+        stop = stop if stop is not None else reference.stop if reference.stop is not None else \
+            (float(default.stopTime) if default is not None and default.stopTime else None)
+        step = step if step is not None else reference.step if reference.step is not None else \
+            (float(default.stepSize) if default is not None and default.stepSize else None)
+        if stop is None:
+            stop = float(reference.result.data[-1, 0])
+        if step is None or not step > 0:
+            raise ReferenceError_(f"{Path(fmu).name} names no step (DefaultExperiment stepSize) and the reference "
+                                  "no StepSize: give --step H")
+        n = round((stop - start) / step)
+        if n < 1 or abs(start + n * step - stop) > 1e-9 * max(abs(stop), step):
+            raise ReferenceError_(f"the experiment {start:g} .. {stop:g} s is not a whole number of steps of {step:g} s")
+        inputs = reference.inputs.columns[1:] if reference.inputs is not None else []
+        outputs = reference.result.columns[1:]
+        _check_columns(slave, inputs, outputs, reference)
+        types = {name: slave.type_of(name) for name in [*inputs, *outputs]}
+        inputs, outputs = _grouped(inputs, types), _grouped(outputs, types)  # each type's values side by side
+        t = start + np.arange(n + 1) * step
+        values = _input_values(_columns(reference.inputs, inputs), t,
+                               [not fmi_types.is_float(types[c]) for c in inputs]) if inputs else None
+        row = (ctypes.c_double * max(len(inputs) + len(outputs), 1))()
+        slave.instantiate({}, start, stop)
+        calls = []
+        for direction, names, offset in (("set", inputs, 0), ("get", outputs, len(inputs))):
+            for type_ in dict.fromkeys(types[name] for name in names):
+                first = next(i for i, name in enumerate(names) if types[name] == type_)
+                group = [name for name in names if types[name] == type_]
+                calls.append(slave.prepared_exchange(direction, group, type_, row, offset + first))
+        at = ctypes.c_double(0.0)
+        do_step = slave.prepared_step(at, step)
+        recorded = np.empty((n + 1, len(outputs)))
+        first_output, width = len(inputs), len(inputs) + len(outputs)
+        for k in range(n + 1):
+            if inputs:
+                row[:first_output] = values[k].tolist()
+            for call in calls:
+                call()
+            recorded[k] = row[first_output:width]
+            if k < n:
+                at.value = float(t[k])
+                do_step()
+        return t, dict(zip(outputs, recorded.T)), (start, stop, step)
+    finally:
+        slave.close()
+
+
+def _grouped(names, types):
+    """``names`` ordered by type (in the order the types first appear), then as listed."""
+    kinds = list(dict.fromkeys(types[name] for name in names))
+    return sorted(names, key=lambda name: (kinds.index(types[name]), names.index(name)))
+
+
+def _columns(table, names):
+    """A copy of ``table`` with its value columns in the order of ``names``."""
+    order = [table.columns.index(name) for name in names]
+    return Table(["time", *names], table.data[:, [0, *order]], table.source)
+
+
+def _check_columns(slave, inputs, outputs, reference):
+    from hoverfmu.cosim.master import fmi_types
+
+    name = Path(slave.path).name
+    for column in inputs:
+        variable = slave.variables.get(column)
+        if variable is None or variable.causality != "input":
+            raise ReferenceError_(f"{reference.inputs.source}: column {column!r} is not an input of {name} (its "
+                                  f"inputs: {', '.join(v for v, x in slave.variables.items() if x.causality == 'input') or 'none'})")
+    for column in outputs:
+        variable = slave.variables.get(column)
+        if variable is None:
+            raise ReferenceError_(f"{reference.result.source}: column {column!r} is no variable of {name}")
+    for column in [*inputs, *outputs]:
+        type_ = slave.type_of(column)
+        if not (fmi_types.is_numeric(type_) or type_ == "Boolean") or getattr(slave.variables[column], "dimensions",
+                                                                               None):
+            raise ReferenceError_(f"column {column!r} is {type_}{' array' if fmi_types.is_numeric(type_) else ''}; "
+                                  "verify compares scalar numbers and Booleans")
+
+
+# --- the comparison ----------------------------------------------------------------------------
+
+def compare(reference, t, run_values, types=None, rtol=RTOL, atol=ATOL):
+    """[Deviation] of every reference column (module docstring); the reference's rows within the run's span."""
+    result = reference.result
+    inside = (result.data[:, 0] >= t[0] - 1e-9 * max(1.0, abs(t[0]))) & \
+        (result.data[:, 0] <= t[-1] + 1e-9 * max(1.0, abs(t[-1])))
+    times = result.data[inside, 0]
+    if not len(times):
+        raise ReferenceError_(f"{result.source}: no row within the run's {t[0]:g} .. {t[-1]:g} s")
+    deviations = []
+    for j, column in enumerate(result.columns[1:], start=1):
+        expected = result.data[inside, j]
+        discrete = types is not None and types.get(column, "Float64") not in ("Float64", "Float32")
+        if discrete:
+            index = np.clip(np.searchsorted(t, times + 1e-9 * np.maximum(1.0, np.abs(times)), side="right") - 1, 0,
+                            len(t) - 1)
+            got = run_values[column][index]
+        else:
+            got = np.interp(times, t, run_values[column])
+        magnitude = float(np.max(np.abs(expected)))
+        band = atol * (magnitude if magnitude > 0 else 1.0) + rtol * np.abs(expected)
+        with np.errstate(invalid="ignore"):
+            ratio = np.where(np.isfinite(got), np.abs(got - expected) / band, np.inf)
+        worst = int(np.argmax(ratio))
+        deviations.append(Deviation(column, float(ratio[worst]), float(times[worst]), float(got[worst]),
+                                    float(expected[worst]), float(band[worst])))
+    return deviations
+
+
+def verify_fmu(fmu, reference=None, inputs=None, step=None, stop=None, rtol=RTOL, atol=ATOL):
+    """(experiment, [Deviation], source) of an FMU against its carried reference, or the files given."""
+    if inputs is not None and reference is None:
+        raise ReferenceError_("--input goes with --reference REF.csv")
+    if not Path(fmu).is_file():
+        raise ReferenceError_(f"FMU not found: {fmu}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ReferenceError_(f"--{name} must be >= 0, got {value!r}")
+    found = reference_files(reference, inputs) if reference is not None else carried_reference(fmu)
+    t, values, experiment = run(fmu, found, step, stop)
+    from fmpy import read_model_description
+
+    from hoverfmu.cosim.master import fmi_types
+
+    description = read_model_description(str(fmu))
+    fmi = 3 if description.fmiVersion.startswith("3") else 2
+    types = {v.name: fmi_types.type_name(v, fmi) for v in description.modelVariables}
+    return experiment, compare(found, t, values, types, rtol, atol), found.result.source
+
+
+def table(fmu, experiment, deviations, source, rtol=RTOL, atol=ATOL):
+    """The verdict as text: one row per variable, its worst point (value, time, the band there), pass or FAIL."""
+    start, stop, step = experiment
+    width = max([len(d.variable) for d in deviations] + [8])
+    lines = [f"verify {Path(fmu).name} ({start:g} .. {stop:g} s at step {step:g} s) against {source}",
+             f"band: |y - y_ref| <= atol*max|y_ref| + rtol*|y_ref|, rtol = {rtol:g}, atol = {atol:g}; each row the "
+             "worst point of the variable",
+             f"{'variable':<{width}}  {'deviation/band':>14}  {'at t [s]':>10}  {'y':>14}  {'y_ref':>14}  {'band':>10}"
+             "  result"]
+    for d in deviations:
+        lines.append(f"{d.variable:<{width}}  {d.ratio:>14.3g}  {d.time:>10.6g}  {d.value:>14.7g}  {d.reference:>14.7g}"
+                     f"  {d.band:>10.3g}  {'pass' if d.passed else 'FAIL'}")
+    passed = sum(d.passed for d in deviations)
+    lines.append(f"{passed} of {len(deviations)} variables within the band: {'pass' if passed == len(deviations) else 'FAIL'}")
+    return "\n".join(lines)
