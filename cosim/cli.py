@@ -87,6 +87,18 @@ def _fmi_option(parser):
                         help="FMI version of the FMUs: 2 (default) or 3, the native FMI 3.0 FMUs (implies --native)")
 
 
+def _bounds(text):
+    name, sep, span = text.partition("=")
+    low, colon, high = span.partition(":")
+    try:
+        low, high = float(low), float(high)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=LOW:HIGH, got {text!r}") from None
+    if not sep or not colon or not name.strip() or not (isfinite(low) and isfinite(high) and low < high):
+        raise argparse.ArgumentTypeError(f"expected NAME=LOW:HIGH with finite LOW < HIGH, got {text!r}")
+    return name.strip(), (low, high)
+
+
 def _positive_integer(text):
     value = _integer(text)
     if value < 1:
@@ -161,6 +173,22 @@ def _make_parser():
                       help="length of each cost run, s (default 10, as the paper)")
     tune.add_argument("--step", type=_number, help="communication step, s (default: the PID scenario's)")
     _cluster_options(tune)
+    generic = commands.add_parser("tune", help="find named parameters of a scenario (any controller FMU too) with "
+                                                "the tuning's GA on Dask (resumable)")
+    _scenario_options(generic)
+    generic.add_argument("--tune", action="append", required=True, type=_bounds, metavar="NAME=LOW:HIGH",
+                         help="a parameter and its bounds, e.g. controller.K=100:10000 (repeatable)")
+    generic.add_argument("--z-target", type=_number, default=0.0, dest="z_target",
+                         help="the cost is the sum of (z_target - z)^2 over the run's steps, m (default 0)")
+    _budget_options(generic, "")
+    generic.add_argument("--search-seed", type=_integer, default=0, dest="search_seed",
+                         help="seed of the search (default 0; --seed is the noise's)")
+    where = generic.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_integer, help="worker processes of a local Dask cluster")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster")
+    generic.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(generic)
+    _fmi_option(generic)
     _verification_commands(commands)
     from hoverfmu.cosim.studies.plot import add_parser as add_plot_parser  # cheap: matplotlib loads on use
 
@@ -391,12 +419,14 @@ def _cluster_inputs(args, natives=None):
 
 
 def _sweep(args):
-    from hoverfmu.cosim.studies.dask_runner import ClusterError, content_hash, open_client, ship_fmus
+    from hoverfmu.cosim.studies.dask_runner import (ClusterError, content_hash, controller_files, open_client,
+                                                    ship_fmus)
     from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
 
     try:
         sweep = load_sweep(args.sweep_file, {"native": True} if args.native else None)
         files = _cluster_inputs(args, sweep.natives)
+        files.update(controller_files(sorted(sweep.controller_fmus)))
         fmu_hash = content_hash(files)
         ResultStore(args.out).check(fmu_hash)
         with open_client(args.workers, args.scheduler) as client:
@@ -474,6 +504,43 @@ def _tune_pid(args):
               file=sys.stderr)
         return 1
     return 0
+
+
+def _tune(args):
+    from hoverfmu.cosim.studies.dask_runner import ClusterError, controller_files, open_client, ship_fmus
+    from hoverfmu.cosim.studies.parameter_tuning import tune_parameters, write_parameter_tuning
+    from hoverfmu.cosim.studies.tuning import AUTHORS_BUDGET
+
+    if args.search_seed < 0:
+        raise UsageError(f"--search-seed must be >= 0, got {args.search_seed}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    bounds = dict(args.tune)
+    if len(bounds) != len(args.tune):
+        raise UsageError("each parameter is tuned once: one --tune NAME=LOW:HIGH per name")
+    scenario = _scenario(args)  # ScenarioError: exit 2
+    if args.fmi == 3:
+        raise UsageError("tune runs FMI 2.0 FMUs of hoverfmu's (the FMUs shipped to the workers)")
+    budget = _budget(args, AUTHORS_BUDGET)
+    args.native = scenario.native
+    files = _cluster_inputs(args)
+    if scenario.controller_fmu is not None:
+        files.update(controller_files([scenario.controller_fmu]))
+    try:
+        with open_client(args.workers, args.scheduler) as client:
+            fmu_hash = ship_fmus(client, files)
+            result = tune_parameters(client, fmu_hash, scenario, bounds, budget, args.search_seed, args.z_target,
+                                     progress=True, checkpoint=args.out / "checkpoint.pkl")
+    except (ClusterError, ValueError) as error:
+        raise UsageError(str(error)) from None
+    write_parameter_tuning(args.out, result)
+    values = ", ".join(f"{name} = {value:.6g}" for name, value in result.values.items())
+    check = result.check
+    print(f"{values}: cost {result.cost:.6g} m^2 ({result.nfev} runs, {result.nit} generations, {result.message}; "
+          f"{result.wall_time_s:.0f} s) -> {args.out}")
+    print(f"  run with them: {check['status']}, final z {_fixed(check['final_z'])} m, overshoot "
+          f"{_fixed(check['overshoot_pct'])} %, settling {_fixed(check['settling_time_s'])} s")
+    return 0 if result.cost < result.failure_cost else 1
 
 
 def _regenerate_traces(args):
@@ -639,7 +706,7 @@ def _plot(args):
         raise UsageError(str(error)) from None
 
 
-COMMANDS = {"build": _build, "convert-store": _convert_store, "plot": _plot, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
+COMMANDS = {"build": _build, "convert-store": _convert_store, "tune": _tune, "plot": _plot, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
             "run": lambda args: _run(args, "co-simulation"),
             "reference": lambda args: _run(args, "reference"),
             "regenerate-traces": _regenerate_traces, "verify": _verify, "export-ssp": _export_ssp}

@@ -114,6 +114,25 @@ def read_fmus(fmu_dir=None, kinds=("pythonfmu",)):
     return files
 
 
+def controller_files(paths):
+    """{"controllers/<key>.fmu": bytes} of controller FMUs from outside (``Scenario.controller_fmu``), shipped with
+    hoverfmu's; a worker finds each by its path on the client (:func:`shipped_controller`)."""
+    return {f"controllers/{_controller_key(path)}.fmu": Path(path).read_bytes() for path in paths}
+
+
+def _controller_key(path):
+    return hashlib.sha256(str(path).encode()).hexdigest()[:16]
+
+
+def shipped_controller(fmu_hash, path):
+    """On a worker: the shipped copy of the controller FMU that was at ``path`` on the client."""
+    folder = Path(get_worker().local_directory) / _folder_name(fmu_hash) / "controllers"
+    copy = folder / f"{_controller_key(path)}.fmu"
+    if not copy.is_file():
+        raise RuntimeError(f"controller FMU {path} was not shipped to worker {get_worker().address}")
+    return str(copy)
+
+
 def content_hash(files):
     """Hash of {name: bytes}: names the FMU set on workers and in sweep stores."""
     digest = hashlib.sha256()

@@ -54,6 +54,7 @@ class Sweep:
     grid_points: int
     runs: Sequence
     natives: frozenset = frozenset({False})
+    controller_fmus: frozenset = frozenset()  # controller FMUs from outside, shipped with the FMUs
 
     def axes(self):
         """Column names of the grid's axes (``params.NAME`` for an FMU parameter)."""
@@ -120,20 +121,41 @@ def load_sweep(path, base_overrides=None):
     if not isinstance(base, dict):
         raise SweepError(f"[base] in {path} must be a table")
     base = {**base, **(base_overrides or {})}
+    _controller_paths(path, base, grid)
     _check_names(path, "base", base)
     _check_grid(path, grid)
     count = 1
     for _, values in _axes(grid):
         count *= len(values)
-    ids, natives = np.empty(count, dtype=np.uint64), set()
+    ids, natives, controllers = np.empty(count, dtype=np.uint64), set(), set()
     for number, point in enumerate(itertools.product(*(values for _, values in _axes(grid)))):
         scenario = _scenario(path, base, grid, point, number + 1)
         ids[number] = int(run_id(scenario), 16)
         natives.add(scenario.native)
+        if scenario.controller_fmu is not None:
+            controllers.add(scenario.controller_fmu)
     _, first = np.unique(ids, return_index=True)
     points = np.sort(first)
     return Sweep(str(path), base, grid, count, GridRuns(str(path), base, grid, points, ids[points]),
-                 frozenset(natives))
+                 frozenset(natives), frozenset(controllers))
+
+
+def _controller_paths(path, base, grid):
+    """A controller FMU's path relative to the sweep file made absolute, in [base] (also as the [base.controller_fmu]
+    table of scenario files: path, connect) and in a grid list."""
+    from hoverfmu.cosim.hover.scenario import ScenarioError, _controller_table
+
+    if isinstance(base.get("controller_fmu"), dict):
+        try:
+            base.update(_controller_table(base["controller_fmu"], path))
+        except ScenarioError as error:
+            raise SweepError(str(error)) from None
+    folder = Path(path).parent
+    if isinstance(base.get("controller_fmu"), str):
+        base["controller_fmu"] = str((folder / base["controller_fmu"]).resolve())
+    if isinstance(grid, dict) and isinstance(grid.get("controller_fmu"), list):
+        grid["controller_fmu"] = [str((folder / p).resolve()) if isinstance(p, str) else p
+                                  for p in grid["controller_fmu"]]
 
 
 def _read_toml(path):
@@ -256,6 +278,10 @@ def run_task(options, fmu_hash, keep_trace):
         from distributed import get_worker
 
         worker = get_worker().address
+        if options.get("controller_fmu") is not None:  # its copy on this worker
+            from hoverfmu.cosim.studies.dask_runner import shipped_controller
+
+            options = {**options, "controller_fmu": shipped_controller(fmu_hash, options["controller_fmu"])}
         scenario = Scenario(**options)
         result, summary = run(scenario, worker_fmu_dir(fmu_hash, scenario.native), pool=worker_pool())
         if keep_trace:
