@@ -82,12 +82,25 @@ class Deviation:
 
 def read_table(text, source):
     """A :class:`Table` from CSV text: a header of names (quoted or not), then numbers; 'true'/'false' read as 1/0."""
-    rows = list(csv.reader(line for line in text.splitlines() if line.strip()))
-    if len(rows) < 2:
+    lines = [line for line in text.splitlines() if line.strip()]
+    if len(lines) < 2:
         raise ReferenceError_(f"{source}: a CSV needs a header and at least one row")
-    columns = [name.strip() for name in rows[0]]
+    columns = [name.strip() for name in next(csv.reader(lines[:1]))]
     if not columns or columns[0].lower() != "time":
         raise ReferenceError_(f"{source}: the first column must be time, not {columns[0]!r}")
+    try:  # numbers only: numpy's parser (the text of a 5000-row result in a few ms)
+        data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, dtype=float)
+    except ValueError:  # Booleans as true/false, or a bad line: row by row, to say which
+        data = _parsed_rows(lines, columns, source)
+    if data.shape[1] != len(columns):
+        data = _parsed_rows(lines, columns, source)
+    if np.any(np.diff(data[:, 0]) < 0):
+        raise ReferenceError_(f"{source}: the times must not decrease")
+    return Table(columns, data, source)
+
+
+def _parsed_rows(lines, columns, source):
+    rows = list(csv.reader(lines))
     values = []
     for number, row in enumerate(rows[1:], start=2):
         if len(row) != len(columns):
@@ -97,10 +110,7 @@ def read_table(text, source):
                            for v in row])
         except ValueError:
             raise ReferenceError_(f"{source}: line {number} holds a value that is not a number") from None
-    data = np.array(values)
-    if np.any(np.diff(data[:, 0]) < 0):
-        raise ReferenceError_(f"{source}: the times must not decrease")
-    return Table(columns, data, source)
+    return np.array(values)
 
 
 def _read_opt(path):
