@@ -598,7 +598,7 @@ def _verify(args):
     if step is not None and step <= 0:
         raise UsageError(f"step must be > 0 s, got {step!r}")
     if not (args.convergence or args.all or args.scenario):
-        raise UsageError("give --scenario NAME ..., --all or --convergence")
+        raise UsageError("give --scenario NAME ..., --all, --convergence or --fmu FILE.fmu")
     names = stored_names(folder) if args.all else args.scenario or [verify.CONVERGENCE_SCENARIO]
     if not names:
         raise UsageError(f"no stored traces in {folder}")
