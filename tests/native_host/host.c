@@ -2,8 +2,8 @@
  * host.c: a minimal native FMI 2.0 co-simulation host, as a C/C++ tool
  * (Modelica or Simulink-style) would load an FMU: no Python in the process.
  * Linux: dlopen(RTLD_LOCAL) of binaries/linux64/<id>.so; Windows:
- * LoadLibraryA of binaries/win64/<id>.dll (the only platform-specific part is
- * the small block of library calls below).
+ * LoadLibraryA of binaries/win64/<id>.dll (the platform layer, shared with
+ * host3.c, is platform.h).
  *
  * It runs FlappingPlant + EsController with the harmonic wiring, in the
  * exchange order of cosim/algorithm.py: at t_k read the plant's z and w, set
@@ -25,65 +25,17 @@
  *        x86_64-w64-mingw32-gcc -std=c99 -Wall -Wextra -I<fmpy>/c-code -o host.exe host.c
  */
 
-#ifdef _WIN32
-#define __USE_MINGW_ANSI_STDIO 1 /* mingw-w64: C99 printf/strtod, not msvcrt's (exact %.17g both ways) */
-#include <windows.h>
-#define BINARIES "win64"
-#define SUFFIX ".dll"
-#else
-#define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
-#define BINARIES "linux64"
-#define SUFFIX ".so"
-#endif
+#define HOST_NAME "host"
+#include "platform.h"
 
 #include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
 #include "fmi2Functions.h"
-
-/* ---- the platform layer: open a library, look up a symbol, close it ---------- */
-
-#ifdef _WIN32
-typedef HMODULE Library;
-
-static Library open_library(const char *path) { return LoadLibraryA(path); }
-
-static void *library_symbol(Library library, const char *name)
-{
-    FARPROC address = GetProcAddress(library, name);
-    void *object;
-
-    memcpy(&object, &address, sizeof object); /* ISO C has no function-to-object pointer cast */
-    return object;
-}
-
-static void close_library(Library library) { FreeLibrary(library); }
-
-static void print_load_error(const char *path)
-{
-    fprintf(stderr, "host: cannot load %s: Windows error %lu\n", path, (unsigned long)GetLastError());
-}
-#else
-typedef void *Library;
-
-static Library open_library(const char *path)
-{
-    return dlopen(path, RTLD_NOW | (getenv("HOST_RTLD_GLOBAL") != NULL ? RTLD_GLOBAL : RTLD_LOCAL));
-}
-
-static void *library_symbol(Library library, const char *name) { return dlsym(library, name); }
-
-static void close_library(Library library) { dlclose(library); }
-
-static void print_load_error(const char *path) { fprintf(stderr, "host: cannot load %s: %s\n", path, dlerror()); }
-#endif
 
 /* ---- the host ------------------------------------------------------------------ */
 
 typedef struct {
+    const char *id;
     Library library;
     fmi2Component component;
     fmi2InstantiateTYPE *Instantiate;
@@ -113,45 +65,22 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 static const fmi2CallbackFunctions callbacks = { logger, calloc, free, NULL, NULL };
 
-static void *symbol(Fmu *fmu, const char *name)
-{
-    void *address = library_symbol(fmu->library, name);
-
-    if (address == NULL) {
-        fprintf(stderr, "host: missing %s\n", name);
-        exit(3);
-    }
-    return address;
-}
-
-/* Look up fmi2<name> and store it in the function pointer fmu->name
-   (memcpy: ISO C has no cast between object and function pointers). */
-#define BIND(fmu, name)                                   \
-    do {                                                  \
-        void *address_ = symbol(fmu, "fmi2" #name);       \
-        memcpy(&(fmu)->name, &address_, sizeof address_); \
-    } while (0)
-
 /* Load <dir>/binaries/<platform>/<id><suffix> and instantiate it. */
 static void load(Fmu *fmu, const char *dir, const char *id, const char *guid)
 {
-    char path[4096], resources[4200];
+    char resources[4200];
 
-    snprintf(path, sizeof path, "%s/binaries/" BINARIES "/%s" SUFFIX, dir, id);
-    fmu->library = open_library(path);
-    if (fmu->library == NULL) {
-        print_load_error(path);
-        exit(3);
-    }
-    BIND(fmu, Instantiate);
-    BIND(fmu, FreeInstance);
-    BIND(fmu, SetupExperiment);
-    BIND(fmu, EnterInitializationMode);
-    BIND(fmu, ExitInitializationMode);
-    BIND(fmu, Terminate);
-    BIND(fmu, GetReal);
-    BIND(fmu, SetReal);
-    BIND(fmu, DoStep);
+    fmu->id = id;
+    fmu->library = load_binary(dir, FMI2_PLATFORM, id);
+    BIND(fmu, "fmi2", Instantiate);
+    BIND(fmu, "fmi2", FreeInstance);
+    BIND(fmu, "fmi2", SetupExperiment);
+    BIND(fmu, "fmi2", EnterInitializationMode);
+    BIND(fmu, "fmi2", ExitInitializationMode);
+    BIND(fmu, "fmi2", Terminate);
+    BIND(fmu, "fmi2", GetReal);
+    BIND(fmu, "fmi2", SetReal);
+    BIND(fmu, "fmi2", DoStep);
     /* file:///C:/x/resources on Windows, file:///x/resources elsewhere */
     snprintf(resources, sizeof resources, "file://%s%s/resources", dir[0] == '/' ? "" : "/", dir);
     fmu->component = fmu->Instantiate(id, fmi2CoSimulation, guid, resources, &callbacks,
@@ -180,23 +109,18 @@ static void initialize(Fmu *fmu, double stop)
 
 int main(int argc, char **argv)
 {
+    Arguments arguments = parse_arguments(argc, argv);
     Fmu plant = { 0 }, es = { 0 };
     fmi2ValueReference vr[9];
     fmi2Real zw[2], harmonics[3];
-    double step;
-    long n, k;
+    double step = arguments.step;
+    long n = arguments.n_steps, k;
     int i;
 
-    if (argc != 16) {
-        fprintf(stderr, "usage: host STEP N_STEPS PLANT_DIR PLANT_GUID ES_DIR ES_GUID VR*9\n");
-        return 2;
-    }
-    step = strtod(argv[1], NULL);
-    n = strtol(argv[2], NULL, 10);
     for (i = 0; i < 9; i++)
-        vr[i] = (fmi2ValueReference)strtoul(argv[7 + i], NULL, 10);
-    load(&plant, argv[3], "FlappingPlant", argv[4]);
-    load(&es, argv[5], "EsController", argv[6]);
+        vr[i] = (fmi2ValueReference)arguments.vr[i];
+    load(&plant, arguments.plant_dir, "FlappingPlant", arguments.plant_token);
+    load(&es, arguments.es_dir, "EsController", arguments.es_token);
     initialize(&plant, n * step);
     initialize(&es, n * step);
     for (k = 0;; k++) {

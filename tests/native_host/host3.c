@@ -29,61 +29,10 @@
  *        aarch64-linux-gnu-gcc -std=c99 -Wall -Wextra -I<fmpy>/c-code -o host3 host3.c -ldl
  */
 
-#ifdef _WIN32
-#define __USE_MINGW_ANSI_STDIO 1 /* mingw-w64: C99 printf/strtod, not msvcrt's (exact %.17g both ways) */
-#include <windows.h>
-#define PLATFORM "x86_64-windows"
-#define SUFFIX ".dll"
-#else
-#define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
-#if defined(__aarch64__)
-#define PLATFORM "aarch64-linux"
-#else
-#define PLATFORM "x86_64-linux"
-#endif
-#define SUFFIX ".so"
-#endif
-
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
+#define HOST_NAME "host3"
+#include "platform.h"
 
 #include "fmi3Functions.h"
-
-/* ---- the platform layer: open a library, look up a symbol ---------------------------- */
-
-#ifdef _WIN32
-typedef HMODULE Library;
-
-static Library open_library(const char *path) { return LoadLibraryA(path); }
-
-static void *library_symbol(Library library, const char *name)
-{
-    FARPROC address = GetProcAddress(library, name);
-    void *object;
-
-    memcpy(&object, &address, sizeof object); /* ISO C has no function-to-object pointer cast */
-    return object;
-}
-
-static void close_library(Library library) { FreeLibrary(library); }
-
-static void print_load_error(const char *path)
-{
-    fprintf(stderr, "host3: cannot load %s: Windows error %lu\n", path, (unsigned long)GetLastError());
-}
-#else
-typedef void *Library;
-
-static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-
-static void *library_symbol(Library library, const char *name) { return dlsym(library, name); }
-
-static void close_library(Library library) { dlclose(library); }
-
-static void print_load_error(const char *path) { fprintf(stderr, "host3: cannot load %s: %s\n", path, dlerror()); }
-#endif
 
 /* ---- the host ------------------------------------------------------------------------------ */
 
@@ -109,45 +58,21 @@ static void log_message(fmi3InstanceEnvironment environment, fmi3Status status, 
             category != NULL ? category : "", message != NULL ? message : "");
 }
 
-static void *symbol(Fmu *fmu, const char *name)
-{
-    void *address = library_symbol(fmu->library, name);
-
-    if (address == NULL) {
-        fprintf(stderr, "host3: %s lacks %s\n", fmu->id, name);
-        exit(3);
-    }
-    return address;
-}
-
-/* Look up fmi3<name> and store it in the function pointer fmu->name
-   (memcpy: ISO C has no cast between object and function pointers). */
-#define BIND(fmu, name)                                   \
-    do {                                                  \
-        void *address_ = symbol(fmu, "fmi3" #name);       \
-        memcpy(&(fmu)->name, &address_, sizeof address_); \
-    } while (0)
-
 /* Load <dir>/binaries/<platform>/<id><suffix> and instantiate it for Co-Simulation. */
 static void load(Fmu *fmu, const char *dir, const char *id, const char *token)
 {
-    char path[4096], resources[4200];
+    char resources[4200];
 
     fmu->id = id;
-    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" SUFFIX, dir, id);
-    fmu->library = open_library(path);
-    if (fmu->library == NULL) {
-        print_load_error(path);
-        exit(3);
-    }
-    BIND(fmu, InstantiateCoSimulation);
-    BIND(fmu, FreeInstance);
-    BIND(fmu, EnterInitializationMode);
-    BIND(fmu, ExitInitializationMode);
-    BIND(fmu, Terminate);
-    BIND(fmu, GetFloat64);
-    BIND(fmu, SetFloat64);
-    BIND(fmu, DoStep);
+    fmu->library = load_binary(dir, FMI3_PLATFORM, id);
+    BIND(fmu, "fmi3", InstantiateCoSimulation);
+    BIND(fmu, "fmi3", FreeInstance);
+    BIND(fmu, "fmi3", EnterInitializationMode);
+    BIND(fmu, "fmi3", ExitInitializationMode);
+    BIND(fmu, "fmi3", Terminate);
+    BIND(fmu, "fmi3", GetFloat64);
+    BIND(fmu, "fmi3", SetFloat64);
+    BIND(fmu, "fmi3", DoStep);
     /* FMI 3.0: a native path with a trailing separator */
     snprintf(resources, sizeof resources, "%s/resources/", dir);
     fmu->instance = fmu->InstantiateCoSimulation(id, token, resources, fmi3False, fmi3True, fmi3False, fmi3False, NULL,
@@ -188,25 +113,20 @@ static void step(Fmu *fmu, double t, double h)
 
 int main(int argc, char **argv)
 {
+    Arguments arguments = parse_arguments(argc, argv);
     Fmu plant, es;
     fmi3ValueReference vr[9];
     fmi3Float64 zw[2], harmonics[3];
-    double h;
-    long n, k;
+    double h = arguments.step;
+    long n = arguments.n_steps, k;
     int i;
 
     memset(&plant, 0, sizeof plant);
     memset(&es, 0, sizeof es);
-    if (argc != 16) {
-        fprintf(stderr, "usage: host3 STEP N_STEPS PLANT_DIR PLANT_TOKEN ES_DIR ES_TOKEN VR*9\n");
-        return 2;
-    }
-    h = strtod(argv[1], NULL);
-    n = strtol(argv[2], NULL, 10);
     for (i = 0; i < 9; i++)
-        vr[i] = (fmi3ValueReference)strtoul(argv[7 + i], NULL, 10);
-    load(&plant, argv[3], "FlappingPlant", argv[4]);
-    load(&es, argv[5], "EsController", argv[6]);
+        vr[i] = (fmi3ValueReference)arguments.vr[i];
+    load(&plant, arguments.plant_dir, "FlappingPlant", arguments.plant_token);
+    load(&es, arguments.es_dir, "EsController", arguments.es_token);
     initialize(&plant, n * h);
     initialize(&es, n * h);
     for (k = 0;; k++) {
