@@ -138,33 +138,6 @@ class Interface:
         return sorted({v.unit for v, _ in self.variables if v.unit} | ({"s"} if with_time else set()))
 
 
-def _scalar_variable(parent, vr, var, extra, interface):
-    kind = fmi_type(var)
-    attributes = {"name": var.name, "valueReference": str(vr), "description": var.description,
-                  "causality": var.causality}
-    if var.causality == "parameter":
-        attributes.update(variability="fixed", initial="exact")
-    else:
-        attributes["variability"] = "continuous" if kind == "Real" else "discrete"
-        if var.causality in ("output", "local"):
-            attributes["initial"] = "calculated"
-    element = ElementTree.SubElement(parent, "ScalarVariable", attributes)
-    typed = {}
-    if var.causality in ("parameter", "input"):
-        typed["start"] = xml_value(var.start)
-    if kind == "Real" and var.unit:
-        typed["unit"] = var.unit
-        if var.unit in DISPLAY_UNITS:
-            typed["displayUnit"] = DISPLAY_UNITS[var.unit][0]
-    valid = value_range(var)
-    if valid is not None:
-        typed["min"], typed["max"] = (xml_value(float(x) if kind == "Real" else x) for x in valid)
-    if "derivative_of" in extra:
-        typed["derivative"] = str(interface.index[extra["derivative_of"]])
-    ElementTree.SubElement(element, kind, typed)
-
-
-
 def _causality_attributes(var, kind):
     attributes = {"causality": var.causality}
     if var.causality == "parameter":
