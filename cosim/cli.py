@@ -313,6 +313,11 @@ def _run_system(args, solver):
     write_system_run(args.out, result, summary, f"{Path(args.scenario).name} ({solver})", args.plot)
     print(f"{solver}: {summary['status']}, {len(result.columns) - 1} columns, {summary['steps']} steps in "
           f"{summary['wall_time_s']:.2f} s -> {args.out}")
+    return _exit_status(summary)
+
+
+def _exit_status(summary):
+    """0 for a run that ended ok; 1, with the run's message on stderr, for one that diverged or failed."""
     if summary["status"] != "ok":
         print(f"hoverfmu: {summary['message']}", file=sys.stderr)
         return 1
@@ -363,10 +368,7 @@ def _run_scenario(args, solver):
     write_run(args.out, result, summary, _title(scenario, solver), scenario.setup.frequency, args.plot)
     print(f"{solver}: {summary['status']}, final z = {summary['final_z']:.6g} m, "
           f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s -> {args.out}")
-    if summary["status"] != "ok":
-        print(f"hoverfmu: {summary['message']}", file=sys.stderr)
-        return 1
-    return 0
+    return _exit_status(summary)
 
 
 def _build(args):
