@@ -35,8 +35,9 @@ STATES = {"instantiated": "Instantiated", "initialization mode": "Initialization
 """FMI 2.0's names of the states (the cases', oracle.py's) to FMI 3.0's, as its messages give them."""
 
 
-def fmi3_only(fmu):
-    return fmu.version == 3
+def _article(type_name):
+    """An FMI 3.0 type name with its article: 'an Int32'."""
+    return f"{'an' if type_name.startswith('Int') else 'a'} {type_name}"
 
 
 def case3(when=None, timeout=10.0, scope="fmu"):
@@ -65,8 +66,7 @@ class Trial3(Trial):
         return STATES[name]
 
     def type_text(self, type_name):
-        name = FMI3_NAMES[type_name]
-        return f"{'an' if name.startswith('Int') else 'a'} {name}"
+        return _article(FMI3_NAMES[type_name])
 
     def values_call(self, function, c, references, n, values, expect="ok", mentions=None, fmu=None):
         return self.call(function, c, references, n, values, n, expect=expect, mentions=mentions, fmu=fmu)
@@ -303,10 +303,6 @@ def getters_before_and_during_initialization(t):
 
 
 # ==== variables ========================================================================================
-
-
-def _article(type_name):
-    return f"{'an' if type_name.startswith('Int') else 'a'} {type_name}"
 
 
 @case3()

@@ -486,8 +486,16 @@ class Oracle:
             return [(function, refused, None)]
         if categories == "null" or any(c is None for c in categories):
             return [(function, self._refuse(instance), None)]
+        self._switch_categories(instance, on, categories)
         known = all(c in KNOWN_CATEGORIES for c in categories)
-        return [(function, "ok" if known else "warning", None)]
+        return [(function, "ok" if known else self.says(instance, "warning"), None)]  # logged after the change
+
+    def _switch_categories(self, instance, on, categories):
+        """FMI 2.0 logs whatever the instance says (oracle3.Oracle3: only the enabled categories)."""
+
+    def says(self, instance, expectation):
+        """``expectation`` as the instance's logging lets it be heard (FMI 2.0: always)."""
+        return expectation
 
     def _not_provided(self, slot, function, n):
         instance, refused = self._enter(slot, function)

@@ -178,19 +178,11 @@ class Oracle3(Oracle):
         max_substep = instance.values[self.fmu.vr("max_substep")]
         return math.ceil(h / max_substep - 1e-9) > MAX_SUBSTEPS
 
-    def _logging(self, slot, on, categories):
-        function = self.names["logging"]
-        instance, refused = self._enter(slot, function)
-        if refused:
-            return [(function, refused, None)]
-        if categories == "null" or any(c is None for c in categories):
-            return [(function, self._refuse(instance), None)]
+    def _switch_categories(self, instance, on, categories):
         if not categories:  # the flag switches every category
             instance.categories = set(KNOWN_CATEGORIES) if on else set()
         for category in set(categories) & KNOWN_CATEGORIES:
             (instance.categories.add if on else instance.categories.discard)(category)
-        unknown = not set(categories) <= KNOWN_CATEGORIES
-        return [(function, self.says(instance, "warning") if unknown else "ok", None)]  # logged after the change
 
     def _not_provided(self, slot, function, n):
         instance, refused = self._enter(slot, function)
