@@ -874,24 +874,26 @@ HvStatus hv_set_states(void *c, const char *function, int allowed, const double 
     return hv_finish(s, hv_backend.set_states(s->model, x));
 }
 
-HvStatus hv_get_states(void *c, const char *function, int allowed, double x[], size_t nx)
+/* The backend's state vector or its derivatives, after the start values are in place. */
+static HvStatus get_state_vector(void *c, const char *function, int allowed, double x[], size_t nx,
+                                 HvStatus (*get)(void *model, double x[]))
 {
     HvStatus status;
     BEGIN(function, allowed, HV_ME_ONLY);
     if (!state_count_ok(s, function, x, nx, &status))
         return status;
     status = prepare_initial_values(s);
-    return hv_finish(s, status != HV_OK ? status : hv_backend.get_states(s->model, x));
+    return hv_finish(s, status != HV_OK ? status : get(s->model, x));
+}
+
+HvStatus hv_get_states(void *c, const char *function, int allowed, double x[], size_t nx)
+{
+    return get_state_vector(c, function, allowed, x, nx, hv_backend.get_states);
 }
 
 HvStatus hv_get_derivatives(void *c, const char *function, int allowed, double dx[], size_t nx)
 {
-    HvStatus status;
-    BEGIN(function, allowed, HV_ME_ONLY);
-    if (!state_count_ok(s, function, dx, nx, &status))
-        return status;
-    status = prepare_initial_values(s);
-    return hv_finish(s, status != HV_OK ? status : hv_backend.get_derivatives(s->model, dx));
+    return get_state_vector(c, function, allowed, dx, nx, hv_backend.get_derivatives);
 }
 
 HvStatus hv_get_nominals(void *c, const char *function, int allowed, double x[], size_t nx)
