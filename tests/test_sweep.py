@@ -290,14 +290,20 @@ def _assert_store_is_whole(out, total):
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
 def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir, how):
     total = 16
-    sweep = write(tmp_path / "s.toml", "[base]\nt_end = 4.0\n[grid]\nw0 = [0.1, 0.2, 0.3, -0.1]\n"
-                  "species = ['hawkmoth', 'hoverfly', 'cranefly', 'bumblebee']\n")
-    out = tmp_path / "out"
-    process = _start_sweep(sweep, out, fmu_dir)
-    _wait_for_runs(process, out, 2)
-    children = psutil.Process(process.pid).children(recursive=True)
-    process.send_signal(how)
-    code = process.wait(timeout=60)
+    # On a loaded machine this process may not run again before a short sweep has finished: then the kill
+    # came too late to test anything, and the sweep is made once four times longer (the rerun only runs
+    # what is left, so the short sweep keeps the test cheap where it can)
+    for t_end in (4.0, 16.0):
+        sweep = write(tmp_path / "s.toml", f"[base]\nt_end = {t_end}\n[grid]\nw0 = [0.1, 0.2, 0.3, -0.1]\n"
+                      "species = ['hawkmoth', 'hoverfly', 'cranefly', 'bumblebee']\n")
+        out = tmp_path / f"out-{t_end:g}"
+        process = _start_sweep(sweep, out, fmu_dir)
+        _wait_for_runs(process, out, 2)
+        children = psutil.Process(process.pid).children(recursive=True)
+        process.send_signal(how)
+        code = process.wait(timeout=60)
+        if not (code == 0 and _finished(out) == total):
+            break
     assert code == (-signal.SIGKILL if how == signal.SIGKILL else 130)
     _, alive = psutil.wait_procs(children, timeout=30)  # worker processes go with their parent
     for orphan in alive:
