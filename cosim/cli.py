@@ -95,6 +95,7 @@ def _cluster_options(parser):
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster, e.g. tcp://host:8786")
     parser.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
     _native_option(parser)
+    _fmi_option(parser)
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
@@ -286,15 +287,26 @@ def _species(_args):
     return 0
 
 
-def _cluster_inputs(args, natives=None):
-    """FMU bytes for the cluster, of each kind in ``natives`` (default: --native's), built into the cache on
-    first use; --fmu-dir holds the FMUs of --native's kind.  A bad --fmu-dir is exit 2."""
+def _kind(args):
+    """The kind of FMU of --native and --fmi (--fmi 3: the native FMI 3.0 FMUs)."""
+    from hoverfmu.cosim.studies.kinds import kind_of
+
+    fmi = args.fmi or 2
+    return kind_of(bool(args.native) or fmi == 3, fmi)
+
+
+def _cluster_inputs(args, kinds=None):
+    """FMU bytes for the cluster, of each kind in ``kinds`` (default: that of --native and --fmi), built into the
+    cache on first use.  --fmu-dir holds the FMUs of --native's and --fmi's kind, or without them of the one
+    kind in ``kinds``.  A bad --fmu-dir is exit 2."""
     from hoverfmu.cosim.studies.dask_runner import read_fmus
 
-    first = bool(args.native)
-    natives = sorted(set(natives or ()) | {first}, key=lambda native: native != first)
+    first = _kind(args)
+    if kinds and len(kinds) == 1 and args.native is None and args.fmi is None:
+        first = next(iter(kinds))  # e.g. fmi = 3 in a sweep file
+    ordered = [first, *sorted(set(kinds or ()) - {first})]
     try:
-        return read_fmus(args.fmu_dir, tuple("native" if n else "pythonfmu" for n in natives))
+        return read_fmus(args.fmu_dir, tuple(ordered))
     except FileNotFoundError as error:
         raise UsageError(str(error)) from None
 
@@ -304,8 +316,9 @@ def _sweep(args):
     from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
 
     try:
-        sweep = load_sweep(args.sweep_file, {"native": True} if args.native else None)
-        files = _cluster_inputs(args, sweep.natives)
+        overrides = {**({"native": True} if args.native else {}), **({} if args.fmi is None else {"fmi": args.fmi})}
+        sweep = load_sweep(args.sweep_file, overrides)
+        files = _cluster_inputs(args, sweep.kinds)
         fmu_hash = content_hash(files)
         ResultStore(args.out).check(fmu_hash)
         with open_client(args.workers, args.scheduler) as client:
@@ -357,14 +370,16 @@ def _tune_pid(args):
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} is a file, not a folder")
     budget = _budget(args, AUTHORS_BUDGET)
-    pid_scenario(args.species, args.w0, args.t_end, args.step, (1.0, 1.0, 1.0))  # ScenarioError: exit 2
+    fmi = args.fmi or 2
+    native = bool(args.native) or fmi == 3
+    pid_scenario(args.species, args.w0, args.t_end, args.step, (1.0, 1.0, 1.0), native, fmi)  # ScenarioError: exit 2
     files = _cluster_inputs(args)
     try:
         with open_client(args.workers, args.scheduler) as client:
             fmu_hash = ship_fmus(client, files)
             result = tune_pid(client, fmu_hash, args.species, args.w0, budget.popsize, budget.maxiter, budget.stall,
-                              args.seed, args.t_end, args.step, progress=True, native=bool(args.native),
-                              checkpoint=args.out / "checkpoint.pkl", algorithm=args.algorithm)
+                              args.seed, args.t_end, args.step, progress=True, native=native,
+                              checkpoint=args.out / "checkpoint.pkl", algorithm=args.algorithm, fmi=fmi)
     except (ClusterError, ValueError) as error:
         raise UsageError(str(error)) from None
     write_tuning(args.out, result)
@@ -463,6 +478,7 @@ def _export_ssp(args):
 def _reproduce(args):
     from hoverfmu.cosim.studies import reproduce
     from hoverfmu.cosim.studies.dask_runner import ClusterError, open_client, ship_fmus
+    from hoverfmu.cosim.studies.kinds import kind_of
     from hoverfmu.cosim.studies.sweep import SweepError
     from hoverfmu.cosim.studies.tuning import Budget
 
@@ -471,29 +487,37 @@ def _reproduce(args):
     default = reproduce.QUICK_BUDGET if args.quick else reproduce.FULL_BUDGET
     ga = _budget(args, Budget(default["popsize"], default["maxiter"], default["stall"]))
     budget = {**default, "popsize": ga.popsize, "maxiter": ga.maxiter, "stall": ga.stall}
-    native = bool(args.native)
+    fmi = args.fmi or 2
+    native = bool(args.native) or fmi == 3
     study_native = reproduce.study_kind(native, args.quick)
-    files = _cluster_inputs(args, {study_native})
-    plan = reproduce.QUICK_PLAN if args.quick else reproduce.FULL_PLAN
+    kind, study = kind_of(native, fmi), kind_of(study_native, fmi if study_native else 2)
+    files = _cluster_inputs(args, {kind, study})
     try:
         with open_client(args.workers, args.scheduler) as client:
             fmu_hash = ship_fmus(client, files)
             workers = max(1, len(client.scheduler_info()["workers"]))
-            costs = reproduce.measure_costs(client, fmu_hash, {native, study_native})
-            expected, tuning, bound = reproduce.expected_duration(
-                costs, reproduce.planned_work(args.quick, plan, budget, native, study_native), workers)
-            print(f"hoverfmu reproduce: expected duration about {expected / 60:.0f} min on {workers} workers "
-                  f"(of it the GA about {tuning / 60:.0f} min, at most {bound / 60:.0f} min), from the measured "
-                  "cost of a run of each kind and the plan's run counts; a rerun skips what is stored", flush=True)
+            costs = reproduce.measure_costs(client, fmu_hash, {kind, study})
+            fixed = reproduce.fixed_seconds()
+            plan, sizing = (reproduce.quick_plan(costs, workers, budget, kind, study) if args.quick
+                            else (reproduce.FULL_PLAN, None))
+            expected = reproduce.expected_duration(
+                costs, reproduce.planned_work(args.quick, plan, budget, kind, study), workers, fixed)
+            print(f"hoverfmu reproduce: expected duration about {expected['total_s'] / 60:.1f} min on {workers} "
+                  f"workers (of it the GA about {expected['tuning_s'] / 60:.1f} min, at most "
+                  f"{expected['tuning_bound_s'] / 60:.0f} min), from the measured cost of a run of each kind and the "
+                  "plan's run counts; a rerun skips what is stored", flush=True)
             store = args.out / "runs"
             results = reproduce.reproduce(args.out, args.quick, reproduce.dask_runner(client, fmu_hash, store),
                                           reproduce.dask_tuner(client, fmu_hash, budget, native=study_native,
-                                                               checkpoints=store / fmu_hash / "tuning"),
-                                          reproduce.budget_text(budget), native=native, study_native=study_native)
+                                                               checkpoints=store / fmu_hash / "tuning",
+                                                               fmi=fmi if study_native else 2),
+                                          reproduce.budget_text(budget), native=native, study_native=study_native,
+                                          fmi=fmi, plan=plan, expected=expected, sizing=sizing)
     except (ClusterError, SweepError) as error:
         raise UsageError(str(error)) from None
+    loads = results["load_average"]
     print(f"report: {args.out / 'report.md'} and report.html, results.json ({results['elapsed_s'] / 60:.1f} min, "
-          f"expected {expected / 60:.1f} min)")
+          f"expected {expected['total_s'] / 60:.1f} min; load average {loads[0]:.1f}-{loads[2]:.1f})")
     return 0
 
 

@@ -18,7 +18,8 @@ from hoverfmu.cosim.cli import main
 from hoverfmu.cosim.studies.dask_runner import content_hash, read_fmus, worker_fmu_dir
 from hoverfmu.cosim.hover.results import read_trace
 from hoverfmu.cosim.studies.store import finished, read_records
-from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, run_id, run_task
+from hoverfmu.cosim.studies.sweep import (ResultStore, SweepError, batch_group, execute_sweep, load_sweep, run_id,
+                                          run_task)
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the instrumented tasks below run on workers
 
@@ -255,6 +256,38 @@ def test_cli_sweep_prints_a_summary_and_exits_1_on_a_diverged_run(tmp_path, caps
     text = capsys.readouterr().out
     assert "params.K" in text and "diverged" in text and "2 runs (2 grid points)" in text
     assert {r["status"] for r in rows(out)} <= {"ok", "diverged"} and len(rows(out)) == 2
+
+
+def test_a_sweep_with_fmi3_gives_the_native_fmi2_results(tmp_path, client, native_fmu_dir, native3_fmu_dir, capsys):
+    """fmi = 3 in a sweep file, or --fmi 3, runs every run with the native FMI 3.0 FMUs, which reach the workers
+    as a kind of their own: the same numbers to the last bit as the native FMI 2.0 FMUs (the two kinds compute
+    the same trajectories, tests/test_fmi3.py).  FMI 2.0 runs keep their ids; FMI 3.0 runs have ids of their own,
+    and a batch never mixes the two."""
+    address = client.scheduler.address
+    grid = "[grid]\nspecies = ['hawkmoth', 'hoverfly']\nw0 = [0.2, -0.2]\n"
+    in_file = write(tmp_path / "three.toml", "[base]\nt_end = 0.5\nfmi = 3\n" + grid)
+    fmi2_file = write(tmp_path / "two.toml", "[base]\nt_end = 0.5\nnative = true\n" + grid)
+    found = []
+    for sweep, options in ((in_file, []), (fmi2_file, ["--fmi", "3"])):
+        out = tmp_path / f"out-{len(found)}"
+        assert main(["sweep", str(sweep), *options, "--scheduler", address, "--fmu-dir", str(native3_fmu_dir),
+                     "--out", str(out)]) == 0
+        found.append({r["id"]: r for r in read_records(out)})
+    assert found[0].keys() == found[1].keys() and len(found[0]) == 4
+    for identity, record in found[0].items():
+        options = {k: v for k, v in record["scenario"].items() if k != "fmi"}
+        assert record["scenario"]["fmi"] == 3 and record["status"] == "ok"
+        fmi2 = Scenario(**options)
+        assert fmi2.fmi == 2 and fmi2.native and run_id(fmi2) != identity
+        _, direct = run(fmi2, native_fmu_dir)
+        assert all(record["summary"][k] == direct[k] for k in ("final_z", "peak_z", "overshoot_pct", "steps"))
+    assert {run_id(s) for _, s in load_sweep(fmi2_file).runs} == {
+        run_id(Scenario(t_end=0.5, native=True, species=n, w0=w)) for n in ("hawkmoth", "hoverfly") for w in (0.2, -0.2)}
+    assert batch_group(Scenario(native=True)) != batch_group(Scenario(fmi=3))
+    bad = tmp_path / "bad"  # FMI 2.0 FMUs given for an FMI 3.0 sweep: one line, nothing written
+    assert main(["sweep", str(in_file), "--scheduler", address, "--fmu-dir", str(native_fmu_dir), "--out", str(bad)]) == 2
+    error = capsys.readouterr().err
+    assert "is an FMI 2.0 FMU; FMI 3.0 FMUs are asked for" in error and error.count("\n") == 1 and not bad.exists()
 
 
 # --- killed mid-sweep --------------------------------------------------------------------------------

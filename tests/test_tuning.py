@@ -122,6 +122,26 @@ def test_early_stopping_changes_no_decision(client, native_hash, native_tuned):
         population[generation] = np.sort(np.concatenate([population[generation - 1], rows[:, 4]]))[:NATIVE["popsize"]]
 
 
+def test_a_tuning_with_the_fmi3_fmus_gives_the_native_fmi2_result(client, native3_fmu_dir, native_tuned):
+    """The native FMI 3.0 FMUs compute the FMI 2.0 ones' trajectories bit for bit, so the same seeded search
+    evaluates the same candidates to the same costs and ends with the same gains."""
+    from hoverfmu.cosim.studies.dask_runner import read_fmus, ship_fmus
+
+    fmu_hash = ship_fmus(client, read_fmus(native3_fmu_dir, ("native-fmi3",)))
+    fmi3 = tune_pid(client, fmu_hash, seed=2, fmi=3, **NATIVE)
+    assert np.array_equal(np.array(fmi3.evaluations), np.array(native_tuned.evaluations))
+    assert (fmi3.gains, fmi3.cost) == (native_tuned.gains, native_tuned.cost) and fmi3.settings["fmi"] == 3
+    assert "fmi" not in native_tuned.settings  # an FMI 2.0 tuning's settings, hence its checkpoints, as they were
+
+
+def test_cli_tune_pid_with_fmi3_refuses_fmi2_fmus(tmp_path, capsys, native_fmu_dir):
+    out = tmp_path / "out"
+    assert main(["tune-pid", "--species", "hawkmoth", "--fmi", "3", "--fmu-dir", str(native_fmu_dir),
+                 "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert "is an FMI 2.0 FMU; FMI 3.0 FMUs are asked for" in error and error.count("\n") == 1 and not out.exists()
+
+
 class Interrupted(Exception):
     pass
 

@@ -74,9 +74,10 @@ def outcome(summary, settle_within):
     return "settled" if settling is not None and settling <= settle_within else "unsettled"
 
 
-def _es(species, native, step, **options):
-    """An ES scenario at ``step`` s, recording about every millisecond (enough for the metrics)."""
-    return Scenario(species=species, native=native, step=step, record_every=max(1, round(1e-3 / step)),
+def _es(species, native, step, fmi=2, **options):
+    """An ES scenario at ``step`` s, recording about every millisecond (enough for the metrics); ``native`` and
+    ``fmi`` the kind of FMU (fmi = 3: the native FMI 3.0 FMUs)."""
+    return Scenario(species=species, native=native, fmi=fmi, step=step, record_every=max(1, round(1e-3 / step)),
                     **options)
 
 
@@ -91,20 +92,23 @@ def _cell(summary, settle_within):
 
 # --- Table III's point over a long horizon ---------------------------------------------
 
-def long_horizon(runner, species, native=False, t_end=LONG_T_END, step=FINE_STEP, settle_within=LONG_SETTLE_S):
+def long_horizon(runner, species, native=False, t_end=LONG_T_END, step=FINE_STEP, settle_within=LONG_SETTLE_S,
+                 fmi=2):
     """Does Table III's (a, K) hover over ``t_end`` s?  {species: {"t_end", "step", "status", "diverged_at_s",
-    "settling_time_s", "final_z"}}, status an outcome of :func:`outcome`."""
-    scenarios = [_es(s, native, step, t_end=t_end) for s in species]
+    "settling_time_s", "final_z"}}, status an outcome of :func:`outcome`.  (``native``, ``fmi``: the kind of
+    FMU, here and in every study below.)"""
+    scenarios = [_es(s, native, step, fmi, t_end=t_end) for s in species]
     summaries = runner(scenarios, "long-horizon")
     return {s: {"t_end": t_end, "step": step, **_cell(summary, settle_within)}
             for s, summary in zip(species, summaries)}
 
 
 def amplitude_scan(runner, species, amplitudes, native=False, t_end=LONG_T_END, step=FINE_STEP,
-                   settle_within=LONG_SETTLE_S):
+                   settle_within=LONG_SETTLE_S, fmi=2):
     """The long-horizon outcome for dither amplitudes ``amplitudes`` (rad/s) at Table III's K:
     {str(a): cell} (see :func:`long_horizon`)."""
-    scenarios = [_es(species, native, step, t_end=t_end, params={"controller.a": float(a)}) for a in amplitudes]
+    scenarios = [_es(species, native, step, fmi, t_end=t_end, params={"controller.a": float(a)})
+                 for a in amplitudes]
     summaries = runner(scenarios, f"amplitude-scan-{species}")
     return {f"{a:g}": _cell(s, settle_within) for a, s in zip(amplitudes, summaries)}
 
@@ -118,7 +122,7 @@ def region_axes(species, a_factors, K_values):
 
 
 def stability_region(runner, species, a_factors, K_values, native=False, t_end=LONG_T_END, step=LONG_STEP,
-                     settle_within=LONG_SETTLE_S, check_step=CHECK_STEP):
+                     settle_within=LONG_SETTLE_S, check_step=CHECK_STEP, fmi=2):
     """ES J = z^2, w0 = 0.2 m/s, over the grid a x K (long horizon).
 
     ``a_factors`` multiply Table III's a; ``K_values`` are the gains
@@ -133,7 +137,7 @@ def stability_region(runner, species, a_factors, K_values, native=False, t_end=L
     for name in species:
         a_values, Ks = region_axes(name, a_factors, K_values)
         grids[name] = (a_values, Ks)
-        scenarios += [_es(name, native, step, t_end=t_end, params={"controller.a": a, "controller.K": K})
+        scenarios += [_es(name, native, step, fmi, t_end=t_end, params={"controller.a": a, "controller.K": K})
                       for a in a_values for K in Ks]
     summaries = iter(runner(scenarios, "stability-region"))
     region = {}
@@ -144,7 +148,7 @@ def stability_region(runner, species, a_factors, K_values, native=False, t_end=L
                         **{key: [[c[key] for c in row] for row in cells]
                            for key in ("status", "settling_time_s", "final_z", "diverged_at_s")}}
     if check_step is not None:
-        _check_boundary(runner, region, native, t_end, check_step, settle_within)
+        _check_boundary(runner, region, native, t_end, check_step, settle_within, fmi)
     return region
 
 
@@ -156,9 +160,9 @@ def boundary_cells(status):
                    if 0 <= i + di < rows and 0 <= j + dj < columns)]
 
 
-def _check_boundary(runner, region, native, t_end, step, settle_within):
+def _check_boundary(runner, region, native, t_end, step, settle_within, fmi):
     cells = {name: boundary_cells(data["status"]) for name, data in region.items()}
-    scenarios = [_es(name, native, step, t_end=t_end,
+    scenarios = [_es(name, native, step, fmi, t_end=t_end,
                      params={"controller.a": region[name]["a"][i], "controller.K": region[name]["K"][j]})
                  for name, indices in cells.items() for i, j in indices]
     summaries = iter(runner(scenarios, "stability-region-check"))
@@ -172,7 +176,7 @@ def _check_boundary(runner, region, native, t_end, step, settle_within):
 # --- delay margin -----------------------------------------------------------------------
 
 def delay_margin(runner, species, native=False, max_delay=0.25, resolution=1e-3, block=50, step=DELAY_STEP,
-                 t_end=SHORT_T_END, settle_within=SHORT_SETTLE_S, check_step=FINE_STEP):
+                 t_end=SHORT_T_END, settle_within=SHORT_SETTLE_S, check_step=FINE_STEP, fmi=2):
     """The largest feedback delay on z (s) with which ES J = z^2 still settles within ``settle_within``.
 
     A **grid** search (not bisection: the set of settling delays is not an
@@ -196,7 +200,7 @@ def delay_margin(runner, species, native=False, max_delay=0.25, resolution=1e-3,
     searching = list(species)
     for start in range(0, count + 1, block):
         delays = [round(k * resolution, 12) for k in range(start, min(start + block, count + 1))]
-        scenarios = [_es(s, native, step, t_end=t_end, delay=d) for s in searching for d in delays]
+        scenarios = [_es(s, native, step, fmi, t_end=t_end, delay=d) for s in searching for d in delays]
         summaries = iter(runner(scenarios, f"delay-margin-{start * resolution * 1e3:.0f}ms"))
         for name in list(searching):
             for d in delays:
@@ -209,15 +213,16 @@ def delay_margin(runner, species, native=False, max_delay=0.25, resolution=1e-3,
         if not searching:
             break
     if check_step is not None:
-        _check_bracket(runner, found, native, t_end, check_step, settle_within)
+        _check_bracket(runner, found, native, t_end, check_step, settle_within, fmi)
     return found
 
 
-def _check_bracket(runner, found, native, t_end, step, settle_within):
+def _check_bracket(runner, found, native, t_end, step, settle_within, fmi):
     """Re-run each species' margin and first failing delay at ``step``; store their outcomes as ``check``."""
     plan = [(name, key, found[name][f"{key}_s"]) for name in found for key in ("margin", "first_failure")
             if found[name][f"{key}_s"] is not None]
-    summaries = runner([_es(name, native, step, t_end=t_end, delay=d) for name, _, d in plan], "delay-margin-check")
+    summaries = runner([_es(name, native, step, fmi, t_end=t_end, delay=d) for name, _, d in plan],
+                       "delay-margin-check")
     for name in found:
         found[name]["check"] = {"step": step, "margin": None, "first_failure": None}
     for (name, key, _), summary in zip(plan, summaries):
@@ -225,11 +230,11 @@ def _check_bracket(runner, found, native, t_end, step, settle_within):
 
 
 def delay_windows(runner, species, delays, native=False, step=DELAY_STEP, t_end=SHORT_T_END,
-                  settle_within=SHORT_SETTLE_S):
+                  settle_within=SHORT_SETTLE_S, fmi=2):
     """Outcome and settling time at each delay of ``delays`` (s): {species: {"delay_s": [...], ...cells}}.
 
     Shows the windows beyond the margin (:func:`delay_margin`)."""
-    scenarios = [_es(s, native, step, t_end=t_end, delay=float(d)) for s in species for d in delays]
+    scenarios = [_es(s, native, step, fmi, t_end=t_end, delay=float(d)) for s in species for d in delays]
     summaries = iter(runner(scenarios, "delay-windows"))
     windows = {}
     for name in species:
@@ -242,7 +247,7 @@ def delay_windows(runner, species, delays, native=False, step=DELAY_STEP, t_end=
 # --- noise tolerance -------------------------------------------------------------------
 
 def noise_tolerance(runner, species, variances, seeds=tuple(range(1, 11)), required=9, refine=3, native=False,
-                    step=NOISE_STEP, t_end=SHORT_T_END, settle_within=SHORT_SETTLE_S):
+                    step=NOISE_STEP, t_end=SHORT_T_END, settle_within=SHORT_SETTLE_S, fmi=2):
     """The largest variance of Gaussian noise on the measured z (m^2) with which ``required`` of the seeds settle.
 
     The noise: one independent N(0, v) draw per communication step
@@ -263,8 +268,8 @@ def noise_tolerance(runner, species, variances, seeds=tuple(range(1, 11)), requi
     """
     variances = sorted(float(v) for v in variances)
     seeds = tuple(seeds)
-    counts = _counts(runner, species, {s: variances for s in species}, seeds, native, step, t_end, settle_within,
-                     "noise-grid")
+    counts = _counts(runner, species, {s: variances for s in species}, seeds, (native, fmi), step, t_end,
+                     settle_within, "noise-grid")
     found = {}
     for name in species:
         settled, bounded = counts[name]
@@ -276,7 +281,8 @@ def noise_tolerance(runner, species, variances, seeds=tuple(range(1, 11)), requi
     if refine and brackets:
         between = {n: [f["tolerance_var"] * (f["first_failure_var"] / f["tolerance_var"]) ** (k / (refine + 1))
                        for k in range(1, refine + 1)] for n, f in brackets.items()}
-        refined = _counts(runner, list(brackets), between, seeds, native, step, t_end, settle_within, "noise-refine")
+        refined = _counts(runner, list(brackets), between, seeds, (native, fmi), step, t_end, settle_within,
+                          "noise-refine")
         for name, values in between.items():
             tolerance, failure = _last_passing(values, refined[name][0], required)
             entry = found[name]
@@ -287,9 +293,10 @@ def noise_tolerance(runner, species, variances, seeds=tuple(range(1, 11)), requi
     return found
 
 
-def _counts(runner, species, plan, seeds, native, step, t_end, settle_within, name):
-    """{species: ([seeds settled], [seeds not diverged]) per variance of ``plan[species]``}: one parallel round."""
-    scenarios = [_es(s, native, step, t_end=t_end, noise_var=v, seed=seed)
+def _counts(runner, species, plan, seeds, kind, step, t_end, settle_within, name):
+    """{species: ([seeds settled], [seeds not diverged]) per variance of ``plan[species]``}: one parallel round
+    (``kind``: (native, fmi))."""
+    scenarios = [_es(s, kind[0], step, kind[1], t_end=t_end, noise_var=v, seed=seed)
                  for s in species for v in plan[s] for seed in seeds]
     summaries = iter(runner(scenarios, name))
     counts = {}
@@ -313,7 +320,7 @@ def _last_passing(values, settled, required):
 # --- washout and low-pass (J = w_dot^2, and J = z^2) ---------------------------------------
 
 def filter_grid(runner, species, objective, omega_h_factors, omega_l_factors, native=False, t_end=LONG_T_END,
-                step=LONG_STEP, settle_within=LONG_SETTLE_S, check_step=CHECK_STEP):
+                step=LONG_STEP, settle_within=LONG_SETTLE_S, check_step=CHECK_STEP, fmi=2):
     """Does any (omega_h, omega_l) of a grid make ES with ``objective`` ("wdot2" or "z2") hover?
 
     Table III's a and K for the objective, w0 = 0.2 m/s, phase 0;
@@ -345,7 +352,7 @@ def filter_grid(runner, species, objective, omega_h_factors, omega_l_factors, na
         omega = 2.0 * math.pi * species_parameters(name)["f"]
         points = [(omega * h, omega * l) for h in omega_h_factors for l in omega_l_factors]
         plans[name] = points
-        scenarios += [_filter_run(name, native, step, objective, t_end, h, l) for h, l in points]
+        scenarios += [_filter_run(name, (native, fmi), step, objective, t_end, h, l) for h, l in points]
     summaries = iter(runner(scenarios, f"filters-{objective}"))
     found = {}
     for name in species:
@@ -357,7 +364,8 @@ def filter_grid(runner, species, objective, omega_h_factors, omega_l_factors, na
                          "max_real_eigenvalue": float(max(e.real for e in eigenvalues))})
         found[name] = {"grid": grid}
     if check_step is not None:
-        _check_filters(runner, found, objective, native, t_end, check_step, settle_within, len(omega_l_factors))
+        _check_filters(runner, found, objective, (native, fmi), t_end, check_step, settle_within,
+                       len(omega_l_factors))
     for entry in found.values():
         grid = entry["grid"]
         hovering = [g for g in grid if g["status"] == "settled" and g.get("check_status", "settled") == "settled"]
@@ -372,12 +380,12 @@ def filter_grid(runner, species, objective, omega_h_factors, omega_l_factors, na
     return found
 
 
-def _filter_run(name, native, step, objective, t_end, omega_h, omega_l):
-    return _es(name, native, step, objective=objective, t_end=t_end,
+def _filter_run(name, kind, step, objective, t_end, omega_h, omega_l):
+    return _es(name, kind[0], step, kind[1], objective=objective, t_end=t_end,
                params={"controller.omega_h": omega_h, "controller.omega_l": omega_l})
 
 
-def _check_filters(runner, found, objective, native, t_end, step, settle_within, columns):
+def _check_filters(runner, found, objective, kind, t_end, step, settle_within, columns):
     """Re-run the settled and the boundary cells of each species' filter grid at ``step``."""
     plan = {}
     for name, entry in found.items():
@@ -385,7 +393,7 @@ def _check_filters(runner, found, objective, native, t_end, step, settle_within,
         status = [[g["status"] for g in grid[i:i + columns]] for i in range(0, len(grid), columns)]
         cells = {i * columns + j for i, j in boundary_cells(status)}
         plan[name] = sorted(cells | {k for k, g in enumerate(grid) if g["status"] == "settled"})
-    scenarios = [_filter_run(name, native, step, objective, t_end, found[name]["grid"][k]["omega_h"],
+    scenarios = [_filter_run(name, kind, step, objective, t_end, found[name]["grid"][k]["omega_h"],
                              found[name]["grid"][k]["omega_l"]) for name, cells in plan.items() for k in cells]
     summaries = iter(runner(scenarios, f"filters-{objective}-check"))
     for name, cells in plan.items():

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from hoverfmu.cosim.hover.scenario import Scenario, ScenarioError, read_toml
+from hoverfmu.cosim.studies.kinds import scenario_kind
 from hoverfmu.cosim.studies.store import (CSV_MAX_RUNS, METRIC_COLUMNS, OPTIONS, ResultStore, SweepError, failures,
                                           make_record, read_records)
 
@@ -46,14 +47,14 @@ added later is part of it only when it is not at its default, so adding one keep
 @dataclass(frozen=True)
 class Sweep:
     """A parsed sweep: its tables, the unique runs in grid order as (id, Scenario) (:class:`GridRuns`), and
-    the kinds of FMU they use (``natives``: the set of their ``native`` values)."""
+    the kinds of FMU they use (``kinds``: names of :data:`hoverfmu.cosim.studies.kinds.KINDS`)."""
 
     path: str
     base: dict
     grid: dict
     grid_points: int
     runs: Sequence
-    natives: frozenset = frozenset({False})
+    kinds: frozenset = frozenset({"pythonfmu"})
 
     def axes(self):
         """Column names of the grid's axes (``params.NAME`` for an FMU parameter)."""
@@ -125,15 +126,15 @@ def load_sweep(path, base_overrides=None):
     count = 1
     for _, values in _axes(grid):
         count *= len(values)
-    ids, natives = np.empty(count, dtype=np.uint64), set()
+    ids, kinds = np.empty(count, dtype=np.uint64), set()
     for number, point in enumerate(itertools.product(*(values for _, values in _axes(grid)))):
         scenario = _scenario(path, base, grid, point, number + 1)
         ids[number] = int(run_id(scenario), 16)
-        natives.add(scenario.native)
+        kinds.add(scenario_kind(scenario))
     _, first = np.unique(ids, return_index=True)
     points = np.sort(first)
     return Sweep(str(path), base, grid, count, GridRuns(str(path), base, grid, points, ids[points]),
-                 frozenset(natives))
+                 frozenset(kinds))
 
 
 def _read_toml(path):
@@ -257,7 +258,7 @@ def run_task(options, fmu_hash, keep_trace):
 
         worker = get_worker().address
         scenario = Scenario(**options)
-        result, summary = run(scenario, worker_fmu_dir(fmu_hash, scenario.native), pool=worker_pool())
+        result, summary = run(scenario, worker_fmu_dir(fmu_hash, scenario.native, scenario.fmi), pool=worker_pool())
         if keep_trace:
             trace = (list(result.columns), result.data)
     except Exception as error:
@@ -369,10 +370,10 @@ def execute_runs(runs, out, client, fmu_hash, manifest, keep_traces=False, progr
 
 
 def batch_group(scenario):
-    """What a batch holds one of: the kind of FMU, the models, and whether the loop runs compiled
-    (no function block in a connection), so that a batch's runs take alike time per step."""
+    """What a batch holds one of: the kind of FMU (and its FMI version), the models, and whether the loop
+    runs compiled (no function block in a connection), so that a batch's runs take alike time per step."""
     setup = scenario.setup
-    return scenario.native, setup.models, any(c.functions for c in setup.system.connections)
+    return scenario.native, scenario.fmi, setup.models, any(c.functions for c in setup.system.connections)
 
 
 def _run_pending(client, store, pending, count, fmu_hash, keep_traces, task, order, bar):

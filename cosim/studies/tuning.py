@@ -15,8 +15,9 @@ stopping rule, bounds and cost drive pymoo's single-objective ``GA``:
 * **failed runs** (diverged, or an FMU error) cost :func:`failure_cost`
   instead of inf: a finite number larger than the cost of any run that
   completes (every |z| within :data:`hoverfmu.cosim.hover.scenario.Z_BOUND`),
-  graded by how long the run lasted (a run failing at t costs
-  F x (2 - t / t_end), F the base penalty).  Any completed run still beats
+  graded by how long the run lasted (a run failing after completing the
+  communication steps up to t costs F x (2 - t / t_end), F the base
+  penalty; counted in whole steps, so the same for FMI 2.0 and 3.0 FMUs).  Any completed run still beats
   any failed one, so the argmin is that of the paper's cost; the grading
   tells the search which failures are nearer to stable (over the paper's
   linearly sampled bounds most initial candidates diverge: a PID whose U
@@ -102,11 +103,12 @@ AUTHORS_BUDGET = Budget(50, 300, 50)
 """MATLAB ga's defaults for three variables, as the authors ran it."""
 
 
-def pid_scenario(species, w0, t_end, step, gains, native=False):
-    """The PID scenario with gains (kp, ki, kd); ``step`` None: the scenario's default for the PID."""
+def pid_scenario(species, w0, t_end, step, gains, native=False, fmi=2):
+    """The PID scenario with gains (kp, ki, kd); ``step`` None: the scenario's default for the PID; ``native``
+    and ``fmi`` the kind of FMU (fmi = 3: the native FMI 3.0 FMUs)."""
     return Scenario(species=species, controller="pid", w0=w0, t_end=t_end, **({} if step is None else {"step": step}),
                     params={f"controller.{name}": float(value) for name, value in zip(GAIN_NAMES, gains)},
-                    native=native)
+                    native=native, fmi=fmi)
 
 
 def failure_cost(t_end, step, failed_at=None):
@@ -126,9 +128,9 @@ def failure_cost(t_end, step, failed_at=None):
 @dataclass(frozen=True)
 class PidCost:
     """The tuning cost of gains (kp, ki, kd) for one case, evaluated on a Dask worker holding the FMUs
-    ``fmu_hash``: sum over every communication step of (z_desired - z)^2, in m^2 (z_desired is the PID's
-    set point, 0.1 m); :func:`failure_cost` for a failed run.  ``cost(gains)`` evaluates one candidate
-    fully; :func:`evaluate_batch` many, with early stopping."""
+    ``fmu_hash`` (of the kind ``native``, FMI version ``fmi``): sum over every communication step of
+    (z_desired - z)^2, in m^2 (z_desired is the PID's set point, 0.1 m); :func:`failure_cost` for a failed
+    run.  ``cost(gains)`` evaluates one candidate fully; :func:`evaluate_batch` many, with early stopping."""
 
     species: str
     w0: float
@@ -136,6 +138,7 @@ class PidCost:
     step: float
     fmu_hash: str
     native: bool = False
+    fmi: int = 2
 
     def __call__(self, gains):
         return evaluate_batch(self, [gains])[0][0]
@@ -168,7 +171,7 @@ def _evaluate(case, paths, gains, threshold):
     from hoverfmu.cosim.master.slave import FmuCallError
 
     try:
-        setup = pid_scenario(case.species, case.w0, case.t_end, case.step, gains, case.native).setup
+        setup = pid_scenario(case.species, case.w0, case.t_end, case.step, gains, case.native, case.fmi).setup
     except ValueError:  # a gain the FMU's variable table refuses: a failed simulation
         return failure_cost(case.t_end, case.step, 0.0), "failed", 0.0, 0.0
     system = replace(setup.system, observed={"z": "plant.z"})  # the cost reads z alone
@@ -181,7 +184,9 @@ def _evaluate(case, paths, gains, threshold):
     except FmuCallError:  # an FMU rejected its set-up
         return failure_cost(case.t_end, case.step, 0.0), "failed", 0.0, 0.0
     if result.status != "ok":
-        failed_at = result.failed_at_s
+        # graded by the communication steps completed: an FMI 3.0 FMU reports the time it reached in the failed
+        # step (lastSuccessfulTime), an FMI 2.0 one cannot, and the cost must not depend on the FMI version
+        failed_at = min(result.failed_at_s, result.steps * case.step)
         return failure_cost(case.t_end, case.step, failed_at), "failed", failed_at, min(failed_at / case.t_end, 1.0)
     return float(np.sum((z_desired - result.column("z")) ** 2)), "completed", None, 1.0
 
@@ -208,19 +213,21 @@ def evaluate_batch(case, candidates, thresholds=None):
 
     ``thresholds[i]``: stop candidate i once its partial cost exceeds it (None
     or inf: run it fully).  Returns [(cost, outcome, failed_at_s, share of the
-    run simulated, seconds)] in order, ``outcome`` one of :data:`OUTCOMES`; a
-    stopped candidate's cost is the partial sum at the stop (a lower bound).
+    run simulated, seconds, CPU seconds)] in order, ``outcome`` one of
+    :data:`OUTCOMES`; a stopped candidate's cost is the partial sum at the stop
+    (a lower bound).  The CPU seconds are this thread's (time.thread_time): the
+    work itself, which other processes on the machine do not inflate.
     """
     from hoverfmu.cosim.hover.fmu_store import fmu_paths
     from hoverfmu.cosim.studies.dask_runner import worker_fmu_dir
 
-    paths = fmu_paths(worker_fmu_dir(case.fmu_hash, case.native))
+    paths = fmu_paths(worker_fmu_dir(case.fmu_hash, case.native, case.fmi), native=case.native, fmi=case.fmi)
     thresholds = [math.inf] * len(candidates) if thresholds is None else thresholds
     out = []
     for gains, threshold in zip(candidates, thresholds):
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         cost, outcome, failed_at, share = _evaluate(case, paths, tuple(map(float, gains)), float(threshold))
-        out.append((cost, outcome, failed_at, share, time.perf_counter() - started))
+        out.append((cost, outcome, failed_at, share, time.perf_counter() - started, time.thread_time() - cpu))
     return out
 
 
@@ -387,6 +394,8 @@ class TuningResult:
     checks: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     resumed_at: int | None = None
+    cpu_s: float = 0.0
+    """CPU seconds of the search's evaluations on the workers (the generations run now and before a resume)."""
 
 
 def paper_gains(species, w0):
@@ -403,6 +412,7 @@ class _State:
         self.settings, self.search = settings, search
         self.generation, self.stall, self.best = -1, 0, None  # best: (cost, gains)
         self.evaluations, self.history, self.message = [], [], ""
+        self.cpu_s = 0.0
 
     @property
     def finished(self):
@@ -442,7 +452,7 @@ def _save_checkpoint(path, state):
 
 def tune_pid(client, fmu_hash, species, w0=0.2, popsize=50, maxiter=300, stall=50, seed=0, t_end=10.0,
              step=None, check_t_end=CHECK_T_END, progress=False, native=False, checkpoint=None,
-             early_stop=True, on_generation=None, algorithm="ga"):
+             early_stop=True, on_generation=None, algorithm="ga", fmi=2):
     """Tune (kp, ki, kd) for ``species`` at initial velocity ``w0`` (m/s); return a :class:`TuningResult`.
 
     A GA of ``popsize`` candidates (module docstring): the initial population
@@ -459,18 +469,22 @@ def tune_pid(client, fmu_hash, species, w0=0.2, popsize=50, maxiter=300, stall=5
     is called after each generation's checkpoint (tests interrupt there).
     ``progress``: a bar per generation on a terminal's stderr.  ``algorithm``:
     "ga" (:class:`GeneticSearch`) or "de" (:class:`DifferentialSearch`, with
-    the same population, budget, stall rule and early stopping).
+    the same population, budget, stall rule and early stopping).  ``native``
+    and ``fmi``: the kind of FMU (shipped under ``fmu_hash``); fmi = 3, the
+    native FMI 3.0 FMUs, gives the same costs as the native FMI 2.0 ones.
     """
     started = time.perf_counter()
     budget = Budget(popsize, maxiter, stall)
     if algorithm == "de" and popsize < 5:
         raise ValueError(f"differential evolution needs a population of at least 5, got {popsize}")
-    step = pid_scenario(species, w0, t_end, step, paper.GA_BOUNDS[0]).step  # validates, before any work
-    case = PidCost(species, float(w0), float(t_end), float(step), fmu_hash, native)
+    scenario = pid_scenario(species, w0, t_end, step, paper.GA_BOUNDS[0], native, fmi)  # validates, before any work
+    step, native = scenario.step, scenario.native
+    case = PidCost(species, float(w0), float(t_end), float(step), fmu_hash, native, fmi)
     failed = failure_cost(t_end, step)
     settings = dict(species=species, w0=float(w0), popsize=popsize, maxiter=maxiter, stall=stall, seed=seed,
                     t_end=float(t_end), step=float(step), bounds=paper.GA_BOUNDS, native=native, fmu_hash=fmu_hash,
-                    algorithm=SEARCHES[algorithm].name, stall_tolerance=STALL_TOLERANCE)
+                    algorithm=SEARCHES[algorithm].name, stall_tolerance=STALL_TOLERANCE,
+                    **({} if fmi == 2 else {"fmi": fmi}))  # FMI 2.0's settings as they were: checkpoints resume
     state = _load_checkpoint(checkpoint, settings)
     resumed_at = None if state is None else state.generation
     if state is None:
@@ -489,7 +503,7 @@ def tune_pid(client, fmu_hash, species, w0=0.2, popsize=50, maxiter=300, stall=5
     cost, gains = state.best
     result = TuningResult({**settings, "early_stop": early_stop}, gains, cost, len(state.evaluations),
                           state.generation, state.message, failed, list(state.evaluations), list(state.history),
-                          resumed_at=resumed_at)
+                          resumed_at=resumed_at, cpu_s=getattr(state, "cpu_s", 0.0))
     result.checks = _checks(client, case, result.gains, paper_gains(species, w0), check_t_end)
     result.wall_time_s = time.perf_counter() - started
     return result
@@ -501,7 +515,8 @@ def _generation(state, evaluate, budget, failed, early_stop):
     state.generation += 1
     g = state.generation
     previous = state.best
-    for gains, (cost, outcome, _, share, _) in zip(candidates, rows):
+    state.cpu_s = getattr(state, "cpu_s", 0.0) + sum(row[5] for row in rows)  # (a checkpoint of before cpu_s)
+    for gains, (cost, outcome, _, share, *_) in zip(candidates, rows):
         state.evaluations.append((g, *map(float, gains), float(cost), OUTCOMES.index(outcome), float(share)))
         if outcome != "stopped" and (state.best is None or cost < state.best[0]):
             state.best = (float(cost), tuple(map(float, gains)))
@@ -544,7 +559,7 @@ def _checks(client, case, found, published, t_end):
     cases = {"found": found, **({"paper": published} if published is not None else {})}
     futures = {name: (client.submit(evaluate_batch, case, [tuple(gains)], pure=False),
                       client.submit(run_task, canonical(pid_scenario(case.species, case.w0, t_end, case.step, gains,
-                                                                     case.native)),
+                                                                     case.native, case.fmi)),
                                     case.fmu_hash, False, pure=False))
                for name, gains in cases.items()}
     checks = {}
@@ -553,6 +568,32 @@ def _checks(client, case, found, published, t_end):
         checks[name] = {"gains": dict(zip(GAIN_NAMES, map(float, cases[name]))), "cost": cost_future.result()[0][0],
                         "t_end": t_end, "summary": summary}
     return checks
+
+
+def cost_along(client, case, start, end, points=25, reach=0.25):
+    """The tuning cost of ``case`` (a :class:`PidCost`) along the straight line in log space from gains
+    ``start`` to gains ``end``: gains start^(1 - t) * end^t for ``points`` values of t evenly spaced in
+    [-reach, 1 + reach] (t = 0 is ``start``, t = 1 ``end``), evaluated on the cluster in batches.
+
+    Gains that differ by factors are compared along a geometric path, on which each gain keeps its sign and
+    moves by the same factor per step.  Returns [{"t", "kp", "ki", "kd", "cost", "outcome"}], t increasing;
+    a failed run's cost is :func:`failure_cost`.  The cost landscape between two results of a search: a
+    barrier between them says they lie in two basins.
+    """
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    ts = np.linspace(-reach, 1.0 + reach, points)
+    candidates = [tuple(map(float, start ** (1.0 - t) * end ** t)) for t in ts]
+    rows = BatchEvaluator(client, case)(candidates, [math.inf] * len(candidates))
+    return [{"t": float(t), **dict(zip(GAIN_NAMES, gains)), "cost": float(row[0]), "outcome": row[1]}
+            for t, gains, row in zip(ts, candidates, rows)]
+
+
+def barrier(profile):
+    """(highest cost strictly between t = 0 and t = 1, the cost at t = 0, at t = 1) of a :func:`cost_along`
+    profile: a highest cost above both ends is a barrier between two basins."""
+    inside = [p["cost"] for p in profile if 0.0 < p["t"] < 1.0]
+    ends = [min(profile, key=lambda p: abs(p["t"] - t))["cost"] for t in (0.0, 1.0)]
+    return (max(inside) if inside else None), ends[0], ends[1]
 
 
 # --- output ------------------------------------------------------------------------
@@ -575,6 +616,7 @@ def write_tuning(out, result):
         "outcome_codes": dict(enumerate(OUTCOMES)),
         "settings": result.settings, "evaluations": result.nfev, "generations": result.nit,
         "message": result.message, "checks": result.checks, "wall_time_s": result.wall_time_s,
+        "cpu_s": result.cpu_s,
         "resumed_at_generation": result.resumed_at})
     write_convergence_plot(out / "convergence.png", result)
 
