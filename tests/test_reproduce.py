@@ -156,14 +156,42 @@ def test_expected_duration_counts_the_plans_runs():
     """With a cost of 1 s a step and nothing per run, the estimate is the plan's step counts: the GA's bound is
     10 cases x popsize x (maxiter + 1) runs of 10 s at the budget's step, shared by the workers."""
     budget = dict(popsize=8, maxiter=4, stall=4, step=5e-4)
-    work = reproduce.planned_work(True, reproduce.QUICK_PLAN, budget, False, True)
-    costs = {(native, loop): (1.0, 0.0) for native in (False, True) for loop in reproduce.LOOPS}
-    _, tuning, bound = reproduce.expected_duration(costs, work, workers=2)
-    assert bound == 10 * 8 * 5 * 20000 / 2 and tuning == reproduce.TUNING_WORK_SHARE * bound
-    region = [w for w in work if w[0] == "11" and w[3] == 7 * 7]  # the quick plan's 7 x 7 hawkmoth region
-    assert len(region) == 1 and region[0][1] is True and region[0][4] == 100_000  # 100 s at 1 ms, native
-    assert {w[1] for w in work if w[0] in ("6", "6 GA", "11")} == {True}  # the study kind
-    assert {w[1] for w in work if w[0] not in ("6", "6 GA", "11")} == {False}  # the report's kind
+    work = reproduce.planned_work(True, reproduce.QUICK_PLAN, budget, "pythonfmu", "native")
+    costs = {(kind, loop): (1.0, 0.0) for kind in ("pythonfmu", "native") for loop in reproduce.LOOPS}
+    expected = reproduce.expected_duration(costs, work, workers=2, fixed_s=7.0)
+    bound = expected["tuning_bound_s"]
+    assert bound == 10 * 8 * 5 * 20000 / 2 and expected["tuning_s"] == reproduce.TUNING_WORK_SHARE * bound
+    assert expected["total_s"] == pytest.approx(7.0 + sum(expected["sections"].values()), rel=1e-12)
+    region = [w for w in work if w[0] == "11 stable_region" and w[3] == 7 * 7]  # the 7 x 7 hawkmoth region
+    assert len(region) == 1 and region[0][1] == "native" and region[0][4] == 100_000  # 100 s at 1 ms, native
+    assert {w[1] for w in work if w[0].startswith(("6", "11"))} == {"native"}  # the study kind
+    assert {w[1] for w in work if not w[0].startswith(("6", "11"))} == {"pythonfmu"}  # the report's kind
+
+
+def test_the_quick_plan_fits_its_budget_and_is_finer_on_a_faster_machine():
+    """quick_plan refines each study while the planned work fits: at a quarter of the costs every study is at
+    least as fine, the work stays within the budget, and at costs no plan fits every study is at its least."""
+    budget = reproduce.QUICK_BUDGET
+
+    def costs(scale):  # per-step costs of this order: native 1-4 us, pythonfmu 30-60 us (docs/benchmarks.md)
+        per_step = {"native": 2e-6, "pythonfmu": 5e-5}
+        return {(kind, loop): (scale * per_step[kind], scale * 1e-3) for kind in per_step for loop in reproduce.LOOPS}
+    slow, slow_sizing = reproduce.quick_plan(costs(2.0), 2, budget, "pythonfmu", "native")
+    fast, fast_sizing = reproduce.quick_plan(costs(0.5), 2, budget, "pythonfmu", "native")
+    assert all(fast_sizing["levels"][s] >= slow_sizing["levels"][s] for s in reproduce.QUICK_LADDERS)
+    assert fast_sizing["levels"] != slow_sizing["levels"]
+    for sizing in (slow_sizing, fast_sizing):
+        assert sizing["planned_s"] <= reproduce.QUICK_WORK_S
+    least, sizing = reproduce.quick_plan(costs(1e3), 2, budget, "pythonfmu", "native")
+    assert set(sizing["levels"].values()) == {0} and sizing["planned_s"] > reproduce.QUICK_WORK_S
+    assert least.horizon_species and least.region_species and least.delay_species and least.noise_species \
+        and least.filter_species  # every study stays
+
+
+def test_a_report_of_fmi3_runs_the_native_fmi3_fmus(tmp_path):
+    report = Report(tmp_path, fmi=3)
+    assert report.native and report.study_native and report.study_fmi == 3
+    assert report.scenario(t_end=1.0).fmi == 3 and Report(tmp_path, native=True).scenario().fmi == 2
 
 
 def test_a_quick_report_runs_section_11_with_the_native_fmus_and_says_so(tmp_path, monkeypatch):

@@ -8,7 +8,10 @@ why they differ.  Nothing here is fitted to the paper.
 """
 
 import json
+import os
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,7 +49,9 @@ class Report:
     Sections are shown in the order they are added.  ``native`` is the FMU
     kind of the report's co-simulations (:meth:`scenario`); ``study_native``
     that of section 11's (None: the same), which a quick report with the
-    pythonfmu kind runs with the native FMUs (:func:`study_kind`).
+    pythonfmu kind runs with the native FMUs (:func:`study_kind`); ``fmi``
+    the FMI version of the native FMUs of both (3: the native FMI 3.0 FMUs,
+    which make ``native`` True).
     """
 
     out: Path
@@ -54,17 +59,25 @@ class Report:
     sections: list = field(default_factory=list)
     results: dict = field(default_factory=dict)
     study_native: bool | None = None
+    fmi: int = 2
 
     def __post_init__(self):
+        if self.fmi == 3:
+            self.native = True
         if self.study_native is None:
             self.study_native = self.native
+
+    @property
+    def study_fmi(self):
+        """The FMI version of section 11's and the GA's FMUs."""
+        return self.fmi if self.study_native else 2
 
     def add(self, title, *paragraphs):
         self.sections.append((title, list(paragraphs)))
 
     def scenario(self, **options):
         """A :class:`Scenario` of the report's FMU kind."""
-        return Scenario(native=self.native, **options)
+        return Scenario(native=self.native, fmi=self.fmi if self.native else 2, **options)
 
     def figure(self, name, fig):
         save_figure(fig, self.out / name, dpi=80)
@@ -402,12 +415,15 @@ def section_ga_pid(report, runner, tuner, budget):
                         fmt(p[2], ".2f"), fmt(e.get("es_settling_s"), ".2f"), fmt(p[3], ".2f"),
                         fmt(theirs["settling_time_s"], ".2f"), fmt(ours["settling_time_s"], ".2f")))
     first = next(iter(results.values()))
-    kind = "native (C)" if first.settings["native"] else "pythonfmu"
+    kind = ("native (C)" if first.settings["native"] else "pythonfmu") + (
+        " FMI 3.0" if first.settings.get("fmi", 2) == 3 else "")
     minutes = sum(r.wall_time_s for r in results.values()) / 60
+    cpu_minutes = sum(r.cpu_s for r in results.values()) / 60
     report.add("6. GA-optimal PID (tab:PID_gains, tab:Hawkmoth_PID_tuning, tab:ES_optimal_PID_disturbance)",
                f"Optimiser: the paper's bounds and cost (reference-notes section 2), {budget}; each case seed 0, "
                f"10 s runs at a {first.settings['step']:g} s step with the {kind} FMUs, {minutes:.1f} min for the "
-               "ten tunings. Cost: the sum over every communication step of (0.1 - z)^2 [m^2], in our loop for both "
+               f"ten tunings ({cpu_minutes:.1f} min of CPU time in their evaluations on the workers). Cost: the sum "
+               "over every communication step of (0.1 - z)^2 [m^2], in our loop for both "
                "gain sets. " + _ga_reading(results, cases)
                + " Overshoot / settling of a 20 s run with each gain set (OS %, 2 % Ts s):",
                table(("species", "w0", "paper gains (kp, ki, kd)", "our gains", "cost, paper gains",
@@ -417,7 +433,52 @@ def section_ga_pid(report, runner, tuner, budget):
                "columns to within about a percentage point. ES vs optimal PID, hawkmoth (OS %, Ts s):",
                table(("w0", "ES OS paper", "ES OS ours", "PID OS paper", "PID OS (paper gains, ours)",
                       "PID OS (our gains)", "ES Ts paper", "ES Ts ours", "PID Ts paper", "PID Ts (paper gains)",
-                      "PID Ts (our gains)"), es_rows))
+                      "PID Ts (our gains)"), es_rows),
+               *_basins(report, results, getattr(tuner, "profile", None)))
+
+
+PROFILE_POINTS = 25
+"""Gains on the line between our GA's and the paper's at which section 6 evaluates the cost (tuning.cost_along)."""
+
+
+def _basins(report, results, profile):
+    """Where our cost is above the paper's gains': the cost along the line (log space) from our gains to the
+    paper's, a figure and what it shows (a barrier between them: two basins).  [] without ``profile``."""
+    from hoverfmu.cosim.studies.tuning import barrier
+
+    dearer = [case for case, r in results.items() if r.cost > r.checks["paper"]["cost"]]
+    if profile is None or not dearer:
+        return []
+    plt = _plt()
+    fig, axis = plt.subplots(figsize=(7, 3.8))
+    found, lines = {}, []
+    for species, w0 in dearer:
+        r = results[(species, w0)]
+        points = profile(species, w0, r.gains, tuple(r.checks["paper"]["gains"].values()))
+        found[f"{species}/{w0:g}"] = points
+        top, ours, theirs = barrier(points)
+        axis.semilogy([p["t"] for p in points], [p["cost"] for p in points], ".-", lw=0.8,
+                      label=f"{species}, w0 = {w0:g}")
+        if top is not None and top > max(ours, theirs):
+            lines.append(f"{species} at w0 = {w0:g}: the cost rises to {fmt(top, '.5g')} between our gains "
+                         f"({fmt(ours, '.5g')}) and the paper's ({fmt(theirs, '.5g')}), "
+                         f"{100 * (top / max(ours, theirs) - 1):.1f} % above the dearer end: a barrier, so the "
+                         "search stopped in another basin")
+        else:
+            lines.append(f"{species} at w0 = {w0:g}: no barrier on that line (highest between the ends "
+                         f"{fmt(top, '.5g')}, ours {fmt(ours, '.5g')}, the paper's {fmt(theirs, '.5g')}): the search "
+                         "stopped on a slope that leads to the paper's gains")
+    report.results["ga_cost_profiles"] = found
+    axis.axvline(0.0, color="0.5", ls=":", lw=0.8)
+    axis.axvline(1.0, color="k", ls=":", lw=0.8)
+    axis.set_xlabel("t: gains = ours^(1 - t) x paper's^t")
+    axis.set_ylabel("tuning cost [m^2]")
+    axis.legend(fontsize=7)
+    fig.tight_layout()
+    return [f"Where our cost is above the paper's gains', the cost along the straight line in log space from our "
+            f"gains (t = 0) to the paper's (t = 1), {PROFILE_POINTS} points from t = -0.25 to 1.25 "
+            "(`results.json`: `ga_cost_profiles`): " + "; ".join(lines) + ".",
+            report.figure("ga_cost_profiles.png", fig)]
 
 
 def _stop_reason(result):
@@ -645,16 +706,18 @@ def section_wdot2(report, runner):
 
 @dataclass(frozen=True)
 class BeyondPlan:
-    """What the "Beyond the paper" studies cover (:data:`FULL_PLAN`, :data:`QUICK_PLAN`)."""
+    """What the "Beyond the paper" studies cover (:data:`FULL_PLAN`, :data:`QUICK_PLAN`, :func:`quick_plan`)."""
 
-    species: tuple
-    """Long horizon, delay margin and its windows."""
-    region_species: tuple
-    a_factors: tuple
-    K_values: tuple
+    horizon_species: tuple
+    """Table III's point over the long horizon."""
     amplitudes: tuple
     """Hawkmoth dither amplitudes (rad/s) of the long-horizon scan."""
     amplitude_t_end: float
+    region_species: tuple
+    a_factors: tuple
+    K_values: tuple
+    delay_species: tuple
+    """The delay margin and its windows."""
     delay_max: float
     window_delays: tuple
     noise_species: tuple
@@ -663,38 +726,95 @@ class BeyondPlan:
     omega_h_factors: tuple
     omega_l_factors: tuple
 
+    def as_dict(self):
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.__dict__.items()}
+
 
 def _powers(base, exponents):
     return tuple(float(base ** e) for e in exponents)
 
 
+def a_factors(n):
+    """``n`` (odd) factors of Table III's a, evenly spaced in log from 0.25 to 4, 1 in the middle."""
+    step = (n - 1) / 4
+    return _powers(2.0, [k / step for k in range(-(n - 1) // 2, (n - 1) // 2 + 1)])
+
+
+def K_values(n):
+    """``n`` (odd) gains K evenly spaced in log from 1e2 to 1e6, 1e4 in the middle."""
+    step = (n - 1) / 4
+    return _powers(10.0, [k / step for k in range((n - 1) // 2, 3 * (n - 1) // 2 + 1)])
+
+
+def _delays(last, spacing):
+    return tuple(round(spacing * k, 3) for k in range(round(last / spacing) + 1))
+
+
+ALL_AMPLITUDES = (160.0, 170.0, 175.0, 180.0, 185.0)
 FULL_PLAN = BeyondPlan(
-    species=SPECIES, region_species=SPECIES,
-    a_factors=_powers(2.0, [k / 3 for k in range(-6, 7)]),  # 0.25x .. 4x, 13 values, 1x among them
-    K_values=_powers(10.0, [k / 3 for k in range(6, 19)]),  # 1e2 .. 1e6, 13 values, 1e4 among them
-    amplitudes=(160.0, 170.0, 175.0, 180.0, 185.0), amplitude_t_end=200.0,
-    delay_max=0.25, window_delays=tuple(round(0.005 * k, 3) for k in range(41)),
+    horizon_species=SPECIES, amplitudes=ALL_AMPLITUDES, amplitude_t_end=200.0,
+    region_species=SPECIES, a_factors=a_factors(13), K_values=K_values(13),
+    delay_species=SPECIES, delay_max=0.25, window_delays=_delays(0.2, 0.005),
     noise_species=SPECIES, noise_variances=_powers(10.0, [k / 2 for k in range(-24, -5)]),  # 1e-12 .. 1e-3
     filter_species=SPECIES, omega_h_factors=(0.0, 0.01, 0.03, 0.1, 0.3, 1.0),
     omega_l_factors=(0.0, 0.03, 0.1, 0.3, 1.0, 3.0))
-QUICK_PLAN = BeyondPlan(
-    species=SPECIES, region_species=("hawkmoth",),
-    a_factors=_powers(2.0, [k / 1.5 for k in range(-3, 4)]), K_values=_powers(10.0, [2 * k / 3 for k in range(3, 10)]),
-    amplitudes=(160.0, 170.0, 175.0, 180.0, 185.0), amplitude_t_end=100.0,
-    delay_max=0.05, window_delays=tuple(round(0.01 * k, 3) for k in range(11)),
-    noise_species=("hawkmoth", "bumblebee"), noise_variances=_powers(10.0, range(-12, -2)),
-    filter_species=("hawkmoth",), omega_h_factors=(0.0, 0.1, 1.0), omega_l_factors=(0.0, 0.3, 3.0))
+
+QUICK_LADDERS = {
+    # study: its resolutions, least first (each a set of BeyondPlan fields); quick_plan picks one of each
+    "long horizon": [dict(horizon_species=("hawkmoth",), amplitudes=(160.0, 180.0)),
+                     dict(horizon_species=SPECIES, amplitudes=(160.0, 180.0)),
+                     dict(horizon_species=SPECIES, amplitudes=ALL_AMPLITUDES)],
+    "stability region": [*(dict(region_species=("hawkmoth",), a_factors=a_factors(n), K_values=K_values(n))
+                           for n in (3, 5, 7, 9, 13)),
+                         dict(region_species=("hawkmoth", "cranefly", "hummingbird"), a_factors=a_factors(13),
+                              K_values=K_values(13)),
+                         dict(region_species=SPECIES, a_factors=a_factors(13), K_values=K_values(13))],
+    "delay margin": [dict(delay_species=("hawkmoth",), delay_max=0.025, window_delays=_delays(0.05, 0.01)),
+                     dict(delay_species=SPECIES, delay_max=0.025, window_delays=_delays(0.05, 0.01)),
+                     dict(delay_species=SPECIES, delay_max=0.05, window_delays=_delays(0.1, 0.01)),
+                     dict(delay_species=SPECIES, delay_max=0.1, window_delays=_delays(0.2, 0.005)),
+                     dict(delay_species=SPECIES, delay_max=0.25, window_delays=_delays(0.2, 0.005))],
+    "noise tolerance": [dict(noise_species=("hawkmoth",), noise_variances=_powers(10.0, range(-12, -3, 2))),
+                        dict(noise_species=("hawkmoth", "bumblebee"), noise_variances=_powers(10.0, range(-12, -2))),
+                        dict(noise_species=SPECIES, noise_variances=_powers(10.0, range(-12, -2))),
+                        dict(noise_species=SPECIES, noise_variances=FULL_PLAN.noise_variances)],
+    "filters": [dict(filter_species=("hawkmoth",), omega_h_factors=(0.0, 0.1), omega_l_factors=(0.0, 0.3)),
+                dict(filter_species=("hawkmoth",), omega_h_factors=(0.0, 0.1, 1.0), omega_l_factors=(0.0, 0.3, 3.0)),
+                dict(filter_species=SPECIES, omega_h_factors=(0.0, 0.1, 1.0), omega_l_factors=(0.0, 0.3, 3.0)),
+                dict(filter_species=SPECIES, omega_h_factors=FULL_PLAN.omega_h_factors,
+                     omega_l_factors=FULL_PLAN.omega_l_factors)],
+}
+QUICK_AMPLITUDE_T_END = 100.0
 
 
-def _plan_text(plan, quick):
-    """Which species and grids this run covered, and (quick) what the full run adds."""
+def quick_levels_plan(levels):
+    """The BeyondPlan of the quick report at ``levels`` ({study: index into its QUICK_LADDERS entry})."""
+    fields_ = {"amplitude_t_end": QUICK_AMPLITUDE_T_END}
+    for study, ladder in QUICK_LADDERS.items():
+        fields_.update(ladder[levels[study]])
+    return BeyondPlan(**fields_)
+
+
+QUICK_PLAN = quick_levels_plan({"long horizon": 2, "stability region": 2, "delay margin": 2, "noise tolerance": 1,
+                                "filters": 1})
+"""The quick plan of a report without a measured cluster (``reproduce(quick=True)`` from Python)."""
+
+
+def _plan_text(plan, quick, sizing=None):
+    """Which species and grids this run covered, and (quick) how it was chosen and what the full run adds."""
     def names(species):
         return "all six species" if tuple(species) == tuple(SPECIES) else ", ".join(species)
-    text = (f"Coverage of this {'quick' if quick else 'full'} run: long horizon and delay margin for "
-            f"{names(plan.species)}; stability region {len(plan.a_factors)} x {len(plan.K_values)} (a x K) for "
-            f"{names(plan.region_species)}; noise tolerance for {names(plan.noise_species)} on "
-            f"{len(plan.noise_variances)} variances x 10 seeds; filters (washout, low-pass) "
-            f"{len(plan.omega_h_factors)} x {len(plan.omega_l_factors)} for {names(plan.filter_species)}.")
+    text = (f"Coverage of this {'quick' if quick else 'full'} run: long horizon for {names(plan.horizon_species)} "
+            f"and {len(plan.amplitudes)} hawkmoth dither amplitudes; stability region {len(plan.a_factors)} x "
+            f"{len(plan.K_values)} (a x K) for {names(plan.region_species)}; delay margin to {plan.delay_max:g} s "
+            f"and {len(plan.window_delays)} window delays for {names(plan.delay_species)}; noise tolerance for "
+            f"{names(plan.noise_species)} on {len(plan.noise_variances)} variances x 10 seeds; filters (washout, "
+            f"low-pass) {len(plan.omega_h_factors)} x {len(plan.omega_l_factors)} for {names(plan.filter_species)}.")
+    if sizing is not None:
+        levels = ", ".join(f"{k} {v + 1} of {len(QUICK_LADDERS[k])}" for k, v in sizing["levels"].items())
+        text += (f" The quick plan was sized before the run from the measured cost of a run of each kind: each "
+                 f"study's grid was refined while the planned work stayed within {sizing['budget_s']:.0f} s on "
+                 f"{sizing['workers']} workers (resolution {levels}; planned {sizing['planned_s']:.0f} s).")
     if quick:
         full = FULL_PLAN
         text += (f" The full run (`hoverfmu reproduce --native`) does the stability region "
@@ -715,43 +835,48 @@ def section_beyond(report, runner, plan, quick):
     """11. The studies of ``hoverfmu.cosim.studies.beyond``, each a figure and a table; ``results["beyond"]``."""
     from hoverfmu.cosim.studies import beyond
 
-    native, timings, started = report.study_native, {}, time.perf_counter()
-    results = report.results["beyond"] = {"plan": {k: list(v) if isinstance(v, tuple) else v
-                                                   for k, v in plan.__dict__.items()}, "timing_s": timings}
+    native, fmi, timings, started = report.study_native, report.study_fmi, {}, time.perf_counter()
+    results = report.results["beyond"] = {"plan": plan.as_dict(), "timing_s": timings}
     report.add("11. Beyond the paper", "Studies the paper does not make, with the same FMUs, each grid through the "
                "sweep engine (resumable, parallel). Definitions (`hoverfmu.cosim.studies.beyond`): a run *diverges* "
                "when the co-simulation stops before its horizon (|z| > 1 km, a non-finite state, or a refused step); "
                "it *settles within T* when it reaches its horizon and z stays within 2 % of its final value from T "
                "on (stepinfo's settling time <= T); *unsettled* runs reach the horizon without settling. Nothing "
-               "here is the paper's result. " + _plan_text(plan, quick))
-    results["long_horizon"] = _timed(timings, "long_horizon", beyond.long_horizon, runner, plan.species, native)
+               "here is the paper's result. " + _plan_text(plan, quick, report.results.get("plan_sizing")))
+    results["long_horizon"] = _timed(timings, "long_horizon", beyond.long_horizon, runner, plan.horizon_species, native,
+                                     fmi=fmi)
     results["amplitude_scan_hawkmoth"] = _timed(
         timings, "amplitude_scan", beyond.amplitude_scan, runner, "hawkmoth", plan.amplitudes, native,
-        t_end=plan.amplitude_t_end, settle_within=plan.amplitude_t_end / 2)
+        t_end=plan.amplitude_t_end, settle_within=plan.amplitude_t_end / 2, fmi=fmi)
     results["stable_region"] = _timed(timings, "stable_region", beyond.stability_region, runner,
-                                      plan.region_species, plan.a_factors, plan.K_values, native)
+                                      plan.region_species, plan.a_factors, plan.K_values, native, fmi=fmi)
     _beyond_long_horizon(report, results, plan)
     _beyond_region(report, results["stable_region"])
-    detail = _timed(timings, "delay_margin", beyond.delay_margin, runner, plan.species, native,
-                    max_delay=plan.delay_max)
+    detail = _timed(timings, "delay_margin", beyond.delay_margin, runner, plan.delay_species, native,
+                    max_delay=plan.delay_max, fmi=fmi)
     results["delay_margin_s"] = {n: d["margin_s"] for n, d in detail.items()}
     results["delay_margin_detail"] = detail
-    results["delay_windows"] = _timed(timings, "delay_windows", beyond.delay_windows, runner, plan.species,
-                                      plan.window_delays, native)
+    results["delay_windows"] = _timed(timings, "delay_windows", beyond.delay_windows, runner, plan.delay_species,
+                                      plan.window_delays, native, fmi=fmi)
     _beyond_delay(report, results)
     noise = _timed(timings, "noise_tolerance", beyond.noise_tolerance, runner, plan.noise_species,
-                   plan.noise_variances, native=native)
+                   plan.noise_variances, native=native, fmi=fmi)
     results["noise_tolerance_var"] = {n: d["tolerance_var"] for n, d in noise.items()}
     results["noise_detail"] = noise
     _beyond_noise(report, noise)
     for objective, key in (("wdot2", "wdot2_washout"), ("z2", "z2_filters")):
         results[key] = _timed(timings, key, beyond.filter_grid, runner, plan.filter_species, objective,
-                              plan.omega_h_factors, plan.omega_l_factors, native)
+                              plan.omega_h_factors, plan.omega_l_factors, native, fmi=fmi)
     _beyond_filters(report, results, plan)
     timings["section 11 in all (with figures and their direct runs)"] = time.perf_counter() - started
+    expected = (report.results.get("expected") or {}).get("sections", {})
+    in_all = sum(v for k, v in expected.items() if k.startswith("11 "))
+    rows = [(k, fmt(expected.get(f"11 {k}", in_all if k.startswith("section 11") else None), ".1f"), f"{v:.1f}")
+            for k, v in timings.items()]
     report.add("11.6 Time of the studies", "Wall time of each study's grids on this run's cluster (a resumed run "
-               "counts only what it ran):", table(("study", "wall time [s]"),
-                                                  [(k, f"{v:.1f}") for k, v in timings.items()]))
+               "counts only what it ran), beside what was expected before the run from the measured cost of a run "
+               "of each kind (upper bounds where a study stops early; the last row without figures and "
+               "eigenvalues):", table(("study", "expected [s]", "wall time [s]"), rows))
 
 
 def _outcome_text(cell):
@@ -768,9 +893,9 @@ def _beyond_long_horizon(report, results, plan):
 
     plt = _plt()
     fig, axes = plt.subplots(2, 3, sharex=True, figsize=(10, 5))
-    for axis, name in zip(axes.flat, plan.species):
+    for axis, name in zip(axes.flat, plan.horizon_species):
         result, summary = run(Scenario(species=name, t_end=beyond.LONG_T_END, step=beyond.FINE_STEP,
-                                       record_every=40, native=report.study_native))
+                                       record_every=40, native=report.study_native, fmi=report.study_fmi))
         axis.plot(*_thin(result.column("time"), result.column("z")), lw=0.7, color="k")
         axis.set_ylim(-0.3, 0.4)
         label = beyond.outcome(summary, beyond.LONG_SETTLE_S)
@@ -1081,18 +1206,28 @@ def _machine():
     return f"{platform.system()} {platform.machine()}, {cores} cores, Python {platform.python_version()}"
 
 
+def _load_text(report):
+    loads = report.results.get("load_average")
+    return "" if not loads else f"; load average {loads[0]:.1f}-{loads[2]:.1f} during the run"
+
+
 def _markdown(report, elapsed, quick, budget):
     from datetime import datetime, timezone
 
-    command = f"hoverfmu reproduce{' --quick' if quick else ''}{' --native' if report.native else ''}"
-    kind = "native (C)" if report.native else "pythonfmu"
+    fmi3 = report.native and report.fmi == 3
+    command = (f"hoverfmu reproduce{' --quick' if quick else ''}"
+               f"{' --fmi 3' if fmi3 else ' --native' if report.native else ''}")
+    kind = ("native (C) FMI 3.0" if fmi3 else "native (C)") if report.native else "pythonfmu"
     kinds = (f"every co-simulation with the {kind} FMUs" if report.study_native == report.native else
              f"the co-simulations of sections 2-5 and 7-10 with the {kind} FMUs, the GA's (section 6) and those of "
              "section 11 with the native (C) FMUs, which compute the same trajectories bit for bit "
              "(tests/test_native.py) about 30 times faster, so that the quick report stays quick")
+    expected = report.results.get("expected")
+    took = f"in {elapsed / 60:.1f} min" + ("" if not expected else
+                                            f" (expected before it started: {expected['total_s'] / 60:.1f} min)")
     lines = ["# hoverfmu: the paper's results, reproduced", "",
-             f"Generated by `{command}` on {datetime.now(timezone.utc):%Y-%m-%d} in {elapsed / 60:.1f} min "
-             f"({_machine()}), {kinds}. Optimiser budget: {budget}. Every table "
+             f"Generated by `{command}` on {datetime.now(timezone.utc):%Y-%m-%d} {took} "
+             f"({_machine()}{_load_text(report)}), {kinds}. Optimiser budget: {budget}. Every table "
              "shows the paper's value beside ours; every figure is ours; sections 5b and 11 are ours alone.", ""]
     for title, paragraphs in report.sections:
         lines += [f"## {title}", ""]
@@ -1112,24 +1247,7 @@ def _html(markdown_text):
            f"<style>{style}</style></head><body>\n{body}\n</body></html>\n"
 
 
-def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="none", native=False,
-              study_native=None):
-    """Regenerate every table and figure into ``out``; return the results dict.
-
-    ``runner(scenarios, name) -> summaries`` evaluates the grids (``name``
-    labels each; :func:`dask_runner`: the sweep engine on Dask, resumable);
-    ``tuner(species, w0) -> TuningResult`` is the authors' GA
-    (:func:`dask_tuner`), ``budget`` a sentence saying how much it was
-    allowed.  ``native``: the co-simulations of the report, the runner's and
-    the direct ones, with the native FMUs; ``study_native``: the kind of
-    section 11's (None: ``native``; :func:`study_kind`).  The runner must
-    have the FMUs of both kinds used.  Sections are added in the order they
-    are shown.
-    """
-    started = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    report = Report(out, native=native, study_native=study_native)
+def _sections(report, runner, tuner, budget, quick, plan):
     section_species(report)
     section_trajectories(report, quick)
     section_open_loop(report)
@@ -1141,11 +1259,60 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
     section_smoothing(report)
     section_eigenvalues(report)
     section_wdot2(report, runner)
-    section_beyond(report, runner, QUICK_PLAN if quick else FULL_PLAN, quick)
+    section_beyond(report, runner, plan or (QUICK_PLAN if quick else FULL_PLAN), quick)
+
+
+@contextmanager
+def _load_samples(results, every_s=10.0):
+    """The 1-minute load average every ``every_s`` s while the block runs, as results["load_average"] =
+    [least, mean, most] (the machine is shared: times are read beside it)."""
+    samples, done = [os.getloadavg()[0]], threading.Event()
+
+    def sample():
+        while not done.wait(every_s):
+            samples.append(os.getloadavg()[0])
+    thread = threading.Thread(target=sample, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+        samples.append(os.getloadavg()[0])
+        results["load_average"] = [min(samples), sum(samples) / len(samples), max(samples)]
+
+
+def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="none", native=False,
+              study_native=None, fmi=2, plan=None, expected=None, sizing=None):
+    """Regenerate every table and figure into ``out``; return the results dict.
+
+    ``runner(scenarios, name) -> summaries`` evaluates the grids (``name``
+    labels each; :func:`dask_runner`: the sweep engine on Dask, resumable);
+    ``tuner(species, w0) -> TuningResult`` is the authors' GA
+    (:func:`dask_tuner`), ``budget`` a sentence saying how much it was
+    allowed.  ``native``: the co-simulations of the report, the runner's and
+    the direct ones, with the native FMUs; ``study_native``: the kind of
+    section 11's (None: ``native``; :func:`study_kind`); ``fmi`` the FMI
+    version of the native FMUs (3: the native FMI 3.0 FMUs).  The runner must
+    have the FMUs of both kinds used.  ``plan``: section 11's BeyondPlan
+    (None: :data:`QUICK_PLAN` or :data:`FULL_PLAN`); ``expected``
+    (:func:`expected_duration`) and ``sizing`` (:func:`quick_plan`), when
+    given, are reported beside the measured times.  Sections are added in
+    the order they are shown.
+    """
+    started = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = Report(out, native=native, study_native=study_native, fmi=fmi)
+    report.results["expected"] = expected
+    report.results["plan_sizing"] = sizing
+    with _load_samples(report.results):
+        _sections(report, runner, tuner, budget, quick, plan)
     elapsed = time.perf_counter() - started
     report.results["elapsed_s"] = elapsed
     report.results["quick"] = quick
-    report.results["native"] = native
+    report.results["native"] = report.native
+    report.results["fmi"] = report.fmi
     report.results["study_native"] = report.study_native
     text = _markdown(report, elapsed, quick, budget)
     with atomic_path(out / "report.md") as tmp:
@@ -1168,100 +1335,178 @@ def study_kind(native, quick):
     return missing_reason("linux64") is None
 
 
-LOOPS = {"es": dict(controller="es"), "es_block": dict(controller="es", delay=0.01), "pid": dict(controller="pid")}
+LOOPS = {"es": dict(controller="es"), "es_block": dict(controller="es", delay=0.01), "pid": dict(controller="pid"),
+         "ga": dict(controller="pid")}
 """The kinds of run whose cost :func:`measure_costs` measures: ES on the compiled loop, ES with a function block
-(the Python loop: delays, noise, the lift sensor) and PID."""
-FIXED_S = 60.0
+(the Python loop: delays, noise, the lift sensor), PID, and the GA's evaluation of a PID candidate (FMUs kept
+loaded, z alone recorded: ``tuning.evaluate_batch``)."""
+COST_LENGTHS = {"es": (0.1, 10.0), "es_block": (0.1, 4.0), "pid": (0.05, 2.0), "ga": (0.05, 2.0)}
+"""s: the two run lengths each cost is measured from (50 / 5000, 50 / 2000, 200 / 8000, 200 / 8000 steps)."""
+FIXED_IDLE_S = 40.0
 """s: what the plan's run counts do not cover (figures, the reference solves of section 8, the eigenvalues of
-sections 9 and 11.5, starting the grids), measured on a quick and a full run (docs/reproduce.md)."""
+sections 9 and 11.5, opening the grids' stores), measured on quick and full reports on an idle 2-core machine
+(docs/reproduce.md); :func:`fixed_seconds` scales it by this process's speed at the start."""
+PROBE_IDLE_S = 0.25
+"""s: :func:`_probe` on an idle core of the machine FIXED_IDLE_S was measured on."""
 TUNING_WORK_SHARE = 0.17
 """Of the tuning's upper bound (every generation, every candidate run to its end), the share of simulated time
 the ten tunings at the authors' budget took, measured on the full report of 2026-12-17 (0.10-0.31 by case:
 early stopping and the stall rule; docs/tuning.md)."""
+QUICK_WORK_S = 150.0
+"""s: the planned work of a quick report on its workers (the run counts of :func:`planned_work` at the measured
+costs), to which :func:`quick_plan` sizes section 11's grids; with the fixed part about 3 min on 2 cores."""
+
+
+def _probe():
+    """s: a fixed piece of pure Python work (the client's speed: figures, sympy and the report are such work)."""
+    started = time.perf_counter()
+    total = 0
+    for i in range(5_000_000):
+        total += i & 7
+    return time.perf_counter() - started
+
+
+def fixed_seconds():
+    """s: the report's fixed part at this process's speed now (FIXED_IDLE_S x the slowdown of :func:`_probe`,
+    the median of three)."""
+    return FIXED_IDLE_S * max(1.0, sorted(_probe() for _ in range(3))[1] / PROBE_IDLE_S)
 
 
 def _cost_task(options, fmu_hash):
-    """s: the least of three runs' co-simulation time (loading, loop, freeing), after one to warm the worker."""
+    """s: the median of three runs' co-simulation time (loading, loop, freeing), after one to warm the worker."""
     from hoverfmu.cosim.studies.sweep import run_task
 
     run_task({**options, "t_end": options["step"]}, fmu_hash, False)
-    return min(run_task(options, fmu_hash, False)["summary"]["wall_time_s"] for _ in range(3))
+    return sorted(run_task(options, fmu_hash, False)["summary"]["wall_time_s"] for _ in range(3))[1]
 
 
-def measure_costs(client, fmu_hash, natives):
-    """{(native, loop): (seconds per step, seconds per run)} on a worker, for each kind in ``natives`` and each
-    loop of :data:`LOOPS`: from runs of two lengths (the per-run part is loading and the summary)."""
+def _tuning_cost_task(case, fmu_hash):
+    """s: the median of three evaluations of the paper's hawkmoth gains by the GA's evaluator, after one."""
+    from hoverfmu.cosim.studies.tuning import evaluate_batch
+
+    gains = [paper.GA_PID_GAINS["hawkmoth"]]
+    evaluate_batch(case, gains)
+    return sorted(evaluate_batch(case, gains)[0][4] for _ in range(3))[1]
+
+
+def measure_costs(client, fmu_hash, kinds):
+    """{(kind, loop): (seconds per step, seconds per run)} on the workers, for each kind of FMU in ``kinds``
+    (names of :data:`hoverfmu.cosim.studies.kinds.KINDS`) and each loop of :data:`LOOPS`: from runs of two lengths
+    (the per-run part is loading and the summary), all submitted at once, so measured with every worker busy."""
+    from hoverfmu.cosim.studies.kinds import KINDS
     from hoverfmu.cosim.studies.sweep import canonical
+    from hoverfmu.cosim.studies.tuning import PidCost
 
-    lengths = {"es": (0.1, 10.0), "es_block": (0.1, 4.0), "pid": (0.05, 2.0)}  # s: 50 / 5000, 50 / 2000, 200 / 8000 steps
     futures = {}
-    for native in sorted(set(natives)):
+    for kind in sorted(set(kinds)):
+        native, fmi = KINDS[kind]
         for loop, options in LOOPS.items():
-            futures[(native, loop)] = [
-                client.submit(_cost_task, canonical(Scenario(native=native, t_end=t, **options)), fmu_hash, pure=False)
-                for t in lengths[loop]]
+            if loop == "ga":
+                step = Scenario(controller="pid").step
+                futures[(kind, loop)] = [client.submit(_tuning_cost_task, PidCost("hawkmoth", 0.2, t, step, fmu_hash,
+                                                                                  native, fmi), fmu_hash, pure=False)
+                                         for t in COST_LENGTHS[loop]]
+            else:
+                futures[(kind, loop)] = [
+                    client.submit(_cost_task, canonical(Scenario(native=native, fmi=fmi, t_end=t, **options)),
+                                  fmu_hash, pure=False) for t in COST_LENGTHS[loop]]
     costs = {}
-    for (native, loop), (short, long) in futures.items():
+    for (kind, loop), (short, long) in futures.items():
         step = Scenario(**LOOPS[loop]).step
-        steps = [round(t / step) for t in lengths[loop]]
+        steps = [round(t / step) for t in COST_LENGTHS[loop]]
         per_step = max((long.result() - short.result()) / (steps[1] - steps[0]), 0.0)
-        costs[(native, loop)] = (per_step, max(short.result() - steps[0] * per_step, 0.0))
+        costs[(kind, loop)] = (per_step, max(short.result() - steps[0] * per_step, 0.0))
     return costs
 
 
-def planned_work(quick, plan, budget, native, study_native):
-    """The runs of a report as [(section, native, loop, runs, steps per run, parallel)], upper bounds where a
+def planned_work(quick, plan, budget, kind, study_kind):
+    """The runs of a report as [(section, kind, loop, runs, steps per run, parallel)], upper bounds where a
     study stops early (a run that diverges ends early; the delay margin stops at its first failure); the GA's
-    entry (section "6 GA") counts every candidate of every generation run to its end."""
+    entry (section "6 GA") counts every candidate of every generation run to its end.  ``kind``: the report's
+    kind of FMU, ``study_kind`` that of the GA and section 11 (names of
+    :data:`hoverfmu.cosim.studies.kinds.KINDS`).  Section 11's entries are labelled by study ("11
+    stable_region", ...; "11 figures": the runs behind its long-horizon figure)."""
     from hoverfmu.cosim.studies import beyond
 
     def steps(t_end, step):
         return round(t_end / step)
     es_t = 5.0 if quick else 10.0
-    work = [("2", native, "es", 1, sum(steps(es_t, amplitude_step(species_parameters(n)["f"])) for n in SPECIES),
+    work = [("2", kind, "es", 1, sum(steps(es_t, amplitude_step(species_parameters(n)["f"])) for n in SPECIES),
              False),
-            ("2", native, "es", len(SPECIES) * 2, steps(0.3, 2.5e-4), False),  # J = wdot^2: diverges within 0.3 s
-            ("3", native, "es", 2, steps(10.0, 2e-3), False),
-            ("5", native, "es", 20, steps(10.0, 2e-3), True), ("5", native, "pid", 5, steps(20.0, 2.5e-4), True),
-            ("7", native, "es_block", 6, steps(10.0, 2e-3), False), ("7", native, "es_block", 1, steps(10.0, 1e-4), False),
-            ("7", native, "es_block", 5 * (2 if quick else 4), steps(10.0, 2e-3), True),
-            ("10", native, "es_block", len(WDOT2_READINGS), steps(10.0, 2e-3), True)]
+            ("2", kind, "es", len(SPECIES) * 2, steps(0.3, 2.5e-4), False),  # J = wdot^2: diverges within 0.3 s
+            ("3", kind, "es", 2, steps(10.0, 2e-3), False),
+            ("5", kind, "es", 20, steps(10.0, 2e-3), True), ("5", kind, "pid", 5, steps(20.0, 2.5e-4), True),
+            ("7", kind, "es_block", 6, steps(10.0, 2e-3), False), ("7", kind, "es_block", 1, steps(10.0, 1e-4), False),
+            ("7", kind, "es_block", 5 * (2 if quick else 4), steps(10.0, 2e-3), True),
+            ("10", kind, "es_block", len(WDOT2_READINGS), steps(10.0, 2e-3), True)]
     pid_step = budget["step"] or 2.5e-4
     cases = len(SPECIES) + len(paper.W0_CASES) - 1
-    work += [("6 GA", study_native, "pid", cases * budget["popsize"] * (budget["maxiter"] + 1),
-              steps(10.0, pid_step), True),
-             ("6", study_native, "pid", cases * 2, steps(20.0, 2.5e-4) + steps(10.0, pid_step), True)]
+    work += [("6 GA", study_kind, "ga", cases * budget["popsize"] * (budget["maxiter"] + 1), steps(10.0, pid_step),
+              True),
+             ("6", study_kind, "pid", cases * 2, steps(20.0, 2.5e-4) + steps(10.0, pid_step), True),
+             ("6", study_kind, "ga", cases * PROFILE_POINTS, steps(10.0, pid_step), True)]  # the cost profiles
     long_runs = steps(beyond.LONG_T_END, beyond.LONG_STEP)
     region = len(plan.region_species) * len(plan.a_factors) * len(plan.K_values)
-    filters = 2 * len(plan.filter_species) * len(plan.omega_h_factors) * len(plan.omega_l_factors)
-    delays = len(plan.species) * (round(plan.delay_max / 1e-3) + 1)
+    filters = len(plan.filter_species) * len(plan.omega_h_factors) * len(plan.omega_l_factors)
+    delays = len(plan.delay_species) * (round(plan.delay_max / 1e-3) + 1)
     noise = len(plan.noise_species) * (len(plan.noise_variances) + 3) * 10
-    work += [("11", study_native, "es", len(plan.species), steps(beyond.LONG_T_END, beyond.FINE_STEP), True),
-             ("11", study_native, "es", len(plan.species), steps(beyond.LONG_T_END, beyond.FINE_STEP), False),
-             ("11", study_native, "es", len(plan.amplitudes), steps(plan.amplitude_t_end, beyond.FINE_STEP), True),
-             ("11", study_native, "es", region, long_runs, True),
-             ("11", study_native, "es", region // 5, steps(beyond.LONG_T_END, beyond.CHECK_STEP), True),
-             ("11", study_native, "es", filters, long_runs, True),
-             ("11", study_native, "es", filters // 3, steps(beyond.LONG_T_END, beyond.CHECK_STEP), True),
-             ("11", study_native, "es_block", delays + len(plan.species) * len(plan.window_delays),
-              steps(beyond.SHORT_T_END, beyond.DELAY_STEP), True),
-             ("11", study_native, "es_block", noise, steps(beyond.SHORT_T_END, beyond.NOISE_STEP), True)]
+    fine_long = steps(beyond.LONG_T_END, beyond.FINE_STEP)
+    for label, loop, runs, each in (
+            ("long_horizon", "es", len(plan.horizon_species), fine_long),
+            ("amplitude_scan", "es", len(plan.amplitudes), steps(plan.amplitude_t_end, beyond.FINE_STEP)),
+            ("stable_region", "es", region, long_runs),
+            ("stable_region", "es", -(-region // 5), steps(beyond.LONG_T_END, beyond.CHECK_STEP)),
+            ("delay_margin", "es_block", delays, steps(beyond.SHORT_T_END, beyond.DELAY_STEP)),
+            ("delay_margin", "es_block", 2 * len(plan.delay_species), steps(beyond.SHORT_T_END, beyond.FINE_STEP)),
+            ("delay_windows", "es_block", len(plan.delay_species) * len(plan.window_delays),
+             steps(beyond.SHORT_T_END, beyond.DELAY_STEP)),
+            ("noise_tolerance", "es_block", noise, steps(beyond.SHORT_T_END, beyond.NOISE_STEP)),
+            *((key, "es", runs, each) for key in ("wdot2_washout", "z2_filters")
+              for runs, each in ((filters, long_runs),
+                                 (-(-filters // 3), steps(beyond.LONG_T_END, beyond.CHECK_STEP)))),
+    ):
+        work.append((f"11 {label}", study_kind, loop, runs, each, True))
+    work.append(("11 figures", study_kind, "es", len(plan.horizon_species), fine_long, False))
     return work
 
 
-def expected_duration(costs, work, workers):
-    """(expected s, of it the GA's, the GA's upper bound s) of ``work`` (:func:`planned_work`) with ``costs``
-    (:func:`measure_costs`) on ``workers`` workers; the GA at :data:`TUNING_WORK_SHARE` of its bound."""
-    total, tuning_bound = FIXED_S, 0.0
-    for section, native, loop, runs, steps, parallel in work:
-        per_step, per_run = costs[(native, loop)]
+def expected_duration(costs, work, workers, fixed_s=FIXED_IDLE_S):
+    """What ``work`` (:func:`planned_work`) is expected to take with ``costs`` (:func:`measure_costs`) on
+    ``workers`` workers: {"total_s", "fixed_s", "tuning_s" (the GA at :data:`TUNING_WORK_SHARE` of its bound),
+    "tuning_bound_s", "sections": {section label: s}}; ``fixed_s`` the part the run counts do not cover."""
+    sections, tuning_bound = {}, 0.0
+    for section, kind, loop, runs, steps, parallel in work:
+        per_step, per_run = costs[(kind, loop)]
         seconds = runs * (per_run + steps * per_step) / (workers if parallel else 1)
         if section == "6 GA":
             tuning_bound += seconds
-        else:
-            total += seconds
-    tuning = TUNING_WORK_SHARE * tuning_bound
-    return total + tuning, tuning, tuning_bound
+            seconds *= TUNING_WORK_SHARE
+        sections[section] = sections.get(section, 0.0) + seconds
+    return {"total_s": fixed_s + sum(sections.values()), "fixed_s": fixed_s, "tuning_s": sections.get("6 GA", 0.0),
+            "tuning_bound_s": tuning_bound, "sections": sections}
+
+
+def quick_plan(costs, workers, budget, kind, study_kind, work_s=QUICK_WORK_S):
+    """(BeyondPlan, sizing) of a quick report whose planned work (:func:`planned_work` at ``costs`` on ``workers``,
+    the fixed part aside) stays within ``work_s`` seconds: every study of section 11 starts at the least
+    resolution of its :data:`QUICK_LADDERS` entry and, one study after the other in rounds, moves up a level
+    while the work still fits.  Every study stays in the plan; when even the least resolutions exceed
+    ``work_s``, those are the plan.  ``sizing``: {"budget_s", "workers", "levels", "planned_s"}."""
+    levels = {study: 0 for study in QUICK_LADDERS}
+
+    def work(trial):
+        return expected_duration(costs, planned_work(True, quick_levels_plan(trial), budget, kind, study_kind), workers,
+                                 0.0)["total_s"]
+    grown = True
+    while grown:
+        grown = False
+        for study, ladder in QUICK_LADDERS.items():
+            if levels[study] + 1 < len(ladder):
+                trial = {**levels, study: levels[study] + 1}
+                if work(trial) <= work_s:
+                    levels, grown = trial, True
+    return quick_levels_plan(levels), {"budget_s": work_s, "workers": workers, "levels": levels,
+                                       "planned_s": work(levels)}
 
 
 # --- running on Dask --------------------------------------------------------------
@@ -1299,15 +1544,22 @@ def dask_runner(client, fmu_hash, store, progress=True):
     return runner
 
 
-def dask_tuner(client, fmu_hash, budget, native=False, checkpoints=None):
+def dask_tuner(client, fmu_hash, budget, native=False, checkpoints=None, fmi=2):
     """A tuner running :func:`hoverfmu.cosim.studies.tuning.tune_pid` with ``budget`` on the same cluster
-    (``native``: with the native FMUs, which must be among those shipped); it returns the
+    (``native``, ``fmi``: the kind of FMU, which must be among those shipped); it returns the
     :class:`~hoverfmu.cosim.studies.tuning.TuningResult`.  ``checkpoints``: a folder for each tuning's
-    checkpoint, so that a report run again resumes (or reuses) its tunings."""
-    from hoverfmu.cosim.studies.tuning import tune_pid
+    checkpoint, so that a report run again resumes (or reuses) its tunings.  ``tuner.profile(species, w0,
+    start, end)``: the cost along the line between two gain sets (:func:`hoverfmu.cosim.studies.tuning.cost_along`)."""
+    from hoverfmu.cosim.studies import tuning
 
     def tuner(species, w0):
         checkpoint = None if checkpoints is None else Path(checkpoints) / f"{species}_w0_{w0:g}.pkl"
-        return tune_pid(client, fmu_hash, species, w0, budget["popsize"], budget["maxiter"], budget["stall"], 0,
-                        10.0, budget["step"], progress=True, native=native, checkpoint=checkpoint)
+        return tuning.tune_pid(client, fmu_hash, species, w0, budget["popsize"], budget["maxiter"], budget["stall"],
+                               0, 10.0, budget["step"], progress=True, native=native, checkpoint=checkpoint, fmi=fmi)
+
+    def profile(species, w0, start, end):
+        step = tuning.pid_scenario(species, w0, 10.0, budget["step"], start).step
+        case = tuning.PidCost(species, float(w0), 10.0, float(step), fmu_hash, native or fmi == 3, fmi)
+        return tuning.cost_along(client, case, start, end, points=PROFILE_POINTS)
+    tuner.profile = profile
     return tuner

@@ -202,12 +202,15 @@ def open_loop_eigenvalues(species):
 def shooting_trim(species, omega_factor=1.0):
     """Flapping amplitude U (N*m) whose periodic orbit at w = 0 has zero mean w'.
 
-    The flapping equation with forcing (U/I_F)*cos(Omega*t) and w = 0 is run to
-    its periodic orbit; the mean of w' over one period is then driven to zero
-    by Brent's method.  Hawkmoth gives 0.0042482 N*m, the authors' 0.004242.
+    At w = 0 the flapping rate obeys phi_dot' = -kd2 |phi_dot| phi_dot + (U/I_F) cos(Omega t), which
+    is odd in phi_dot while the forcing changes sign every half period, so its periodic orbit has
+    phi_dot(t + T/2) = -phi_dot(t): the orbit's phi_dot(0) is the root of P(p) + p, P the flow over half a
+    period (a secant search, started from the previous amplitude's orbit).  The mean of w' over one
+    period of that orbit is then driven to zero by Brent's method.  Hawkmoth gives 0.0042482 N*m, the
+    authors' 0.004242.
     """
     from scipy.integrate import solve_ivp
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq, newton
 
     from hoverfmu.fmus.common import physics
 
@@ -215,16 +218,24 @@ def shooting_trim(species, omega_factor=1.0):
     coefficients = (p["kd1"], p["kL"], p["kd2"], p["kd3"])
     omega = 2 * pi * p["f"] * omega_factor
     period = 2 * pi / omega
+    orbit = {}  # amplitude of the last orbit found -> its phi_dot(0)
 
-    def mean_w_dot(amplitude):
-        def rhs(t, y):
+    def rhs(amplitude):
+        def f(t, y):
             force = amplitude / p["I_F"] * np.cos(omega * t)
             w_dot, phi_ddot = physics.plant_accelerations(0.0, y[0], force, *coefficients)
             return [phi_ddot, w_dot]
-        y = [0.0, 0.0]
-        for _ in range(30):  # the rate settles onto its periodic orbit in a few periods
-            y = [solve_ivp(rhs, (0, period), [y[0], 0.0], rtol=1e-11, atol=1e-12).y[0, -1], 0.0]
-        return solve_ivp(rhs, (0, period), y, rtol=1e-11, atol=1e-12).y[1, -1] / period
+        return f
+
+    def mean_w_dot(amplitude):
+        f = rhs(amplitude)
+        scale = amplitude / (p["I_F"] * omega)  # the undamped rate amplitude
+        start = next(iter(orbit.values()), 0.0) * amplitude / next(iter(orbit), amplitude)
+        rate = newton(lambda p0: solve_ivp(f, (0, period / 2), [p0, 0.0], rtol=1e-11, atol=1e-12).y[0, -1] + p0,
+                      start, x1=start + 1e-3 * scale, tol=1e-13 * scale, maxiter=50)
+        orbit.clear()
+        orbit[amplitude] = rate
+        return solve_ivp(f, (0, period), [rate, 0.0], rtol=1e-11, atol=1e-12).y[1, -1] / period
 
     undamped = trim_rate_amplitude(p["kL"]) * omega * p["I_F"]
     return brentq(mean_w_dot, 0.5 * undamped, 2.0 * undamped, xtol=1e-12 * undamped)
