@@ -13,6 +13,13 @@ the pythonfmu ones.
 * **Busy share**: the runs' own time on the workers over workers x sweep time (1: no
   worker ever waited for work); the part of the efficiency the batching decides,
   which other processes on the machine do not move.
+* **CPU**: the CPU seconds of the worker processes and of this process (the client
+  and, in a LocalCluster, the scheduler) during each sweep, over its wall time: how
+  much of a core each worker got, and what the engine itself spent.
+* **The machine**: a fixed piece of pure Python CPU work timed in one process alone
+  and in two processes side by side.  On two free cores the two take as long as the
+  one; the ratio alone / side by side is the efficiency the machine allows two
+  workers at that moment, whatever the sweep engine does.
 * **Runs/s per core against the compiled loop**: the sweep's runs per second per
   worker on 2 workers, beside the rate of the master's compiled stepping loop alone
   (FMUs loaded, timed around the loop as in bench_cosim.py) for 32 of the same runs
@@ -58,8 +65,15 @@ def load_average():
     return "/".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+def _process_cpu():
+    """CPU seconds (user + system) of this process so far."""
+    times = os.times()
+    return times.user + times.system
+
+
 def measure(sweeps, workers, files, repeat, scratch):
-    """(cluster start-up s, {kind: [sweep s per round]}, {kind: mean run s on its worker}) on a LocalCluster."""
+    """(cluster start-up s, {kind: [sweep s per round]}, {kind: mean run s on its worker},
+    {kind: [(worker CPU s, this process's CPU s) per round]}) on a LocalCluster."""
     from hoverfmu.cosim.studies.dask_runner import open_client, ship_fmus
     from hoverfmu.cosim.studies.store import read_records
     from hoverfmu.cosim.studies.sweep import execute_sweep
@@ -69,14 +83,40 @@ def measure(sweeps, workers, files, repeat, scratch):
         fmu_hash = ship_fmus(client, files)
         startup = time.perf_counter() - started
         times, run_times = {kind: [] for kind in sweeps}, {kind: [] for kind in sweeps}
+        cpu = {kind: [] for kind in sweeps}
         for i in range(repeat):
             for kind, sweep in sweeps.items():
                 out = Path(scratch) / f"{kind}-w{workers}-{i}"
+                workers_before, own_before = sum(client.run(_process_cpu).values()), _process_cpu()
                 report = execute_sweep(sweep, out, client, fmu_hash)
+                cpu[kind].append((sum(client.run(_process_cpu).values()) - workers_before,
+                                  _process_cpu() - own_before))
                 assert report.counts == {"ok": len(sweep.runs)}, report.counts
                 times[kind].append(report.wall_time_s)
                 run_times[kind] += [r["task_time_s"] for r in read_records(out)]
-    return startup, times, {kind: statistics.mean(t) for kind, t in run_times.items()}
+    return startup, times, {kind: statistics.mean(t) for kind, t in run_times.items()}, cpu
+
+
+def spin(seconds_hint=1.0):
+    """Pure Python CPU work of a fixed size (about ``seconds_hint`` s on a free core here); its wall time."""
+    started = time.perf_counter()
+    total = 0
+    for i in range(int(2.5e7 * seconds_hint)):
+        total += i & 7
+    return time.perf_counter() - started
+
+
+def machine_check(rounds=3):
+    """(alone s, side by side s): the same CPU work in one process, then in two at once (medians)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    alone, together = [], []
+    with ProcessPoolExecutor(2) as pool:
+        list(pool.map(spin, [0.1, 0.1]))  # both processes up
+        for _ in range(rounds):
+            alone.append(pool.submit(spin).result())
+            together.append(max(pool.map(spin, [1.0, 1.0])))
+    return statistics.median(alone), statistics.median(together)
 
 
 def loop_rate(sweep, fmu_dir, sample=32):
@@ -176,21 +216,34 @@ def client_rss(runs, t_end, fmu_dir, scratch, replay=False):
             process.wait(timeout=30)
 
 
-def report_efficiency(sweeps, results, args, loop):
+def report_efficiency(sweeps, results, args, loop, machine=None):
     print(f"sweeps of ES J=z^2 runs, {args.t_end:g} s each (hawkmoth/hoverfly x w0 in [-0.3, 0.3]), "
           f"median of {args.repeat}; load average now {load_average()}")
     print(f"{'kind':<11}{'runs':>7}{'workers':>8}{'cluster start [s]':>19}{'sweep [s]':>11}{'mean run [s]':>14}"
           f"{'runs/s':>9}{'busy':>7}")
     medians = {}
-    for n, (startup, times, run_s) in results.items():
+    for n, (startup, times, run_s, cpu) in results.items():
         for kind, sweep in sweeps.items():
             medians[kind, n] = statistics.median(times[kind])
             busy = len(sweep.runs) * run_s[kind] / (n * medians[kind, n])
             print(f"{kind:<11}{len(sweep.runs):>7}{n:>8}{startup:>19.2f}{medians[kind, n]:>11.2f}{run_s[kind]:>14.4f}"
                   f"{len(sweep.runs) / medians[kind, n]:>9.1f}{busy:>7.2f}")
+    print("CPU during the sweeps (medians): per worker, CPU s / sweep s (1 = a whole core); the client and "
+          "scheduler (this process), CPU s / sweep s, and per run in ms")
+    for n, (_, times, _, cpu) in results.items():
+        for kind, sweep in sweeps.items():
+            worker = statistics.median(w / t / n for (w, _), t in zip(cpu[kind], times[kind]))
+            own = statistics.median(o / t for (_, o), t in zip(cpu[kind], times[kind]))
+            per_run = statistics.median(o for _, o in cpu[kind]) / len(sweep.runs)
+            print(f"  {kind}, {n} worker(s): worker CPU share {worker:.2f}, client+scheduler {own:.2f} of a core "
+                  f"({1e3 * per_run:.2f} ms CPU per run)")
     for kind in sweeps:
         print(f"{kind}: parallel efficiency T1 / (2 T2) = {medians[kind, 1] / (2 * medians[kind, 2]):.2f}"
               + (" (target >= 0.9)" if kind == "native" else ""))
+    if machine is not None:
+        alone, together = machine
+        print(f"the machine: the same CPU work took {alone:.2f} s alone and {together:.2f} s with two processes side "
+              f"by side: efficiency the machine allowed two workers {alone / together:.2f} (1.00 on two free cores)")
     if loop is not None:
         rate, sampled = loop
         per_core = len(sweeps["native"].runs) / medians["native", 2] / 2
@@ -243,8 +296,12 @@ def main():
                 path.write_text(sweep_text(runs, args.t_end, kind == "native"))
                 sweeps[kind] = load_sweep(path)
         if sweeps:
-            report_efficiency(sweeps, {n: measure(sweeps, n, files, args.repeat, scratch) for n in (1, 2)}, args,
-                              loop_rate(sweeps["native"], folders["native"]) if "native" in sweeps else None)
+            before = machine_check()
+            measured = {n: measure(sweeps, n, files, args.repeat, scratch) for n in (1, 2)}
+            after = machine_check()
+            report_efficiency(sweeps, measured, args,
+                              loop_rate(sweeps["native"], folders["native"]) if "native" in sweeps else None,
+                              tuple(statistics.mean(pair) for pair in zip(before, after)))
         if args.rss_runs:
             peak, wall, line = client_rss(args.rss_runs, args.rss_t_end, folders["native"], scratch, args.rss_replay)
             how = ("the sweep engine's client (execute_sweep, summary lines), workers replaying their first run"

@@ -10,23 +10,89 @@ the tuning module's docstring).  Differential evolution is scipy's with its
 defaults (best1bin, mutation dithered in (0.5, 1), recombination 0.7),
 ``updating="deferred"``, no polish, started from a Latin hypercube of exactly
 50 points.  Both seeded.  Prints, per case and seed, each search's best cost,
-generations, evaluations and wall time, and the paper's gains' cost in the
-same loop.
+generations, evaluations, wall time, CPU time of the evaluations on the
+workers (which other work on the machine does not inflate) and the load
+average, and the paper's gains' cost in the same loop.
 
-Usage: python benchmarks/compare_tuners.py [--cases hawkmoth:0.2,cranefly:0.2] [--seeds 0,1] [--workers 2]
+Each tuning is written to ``--out``/<case>/<algorithm>-seed<N>/ (best_gains.json,
+history.csv, evaluations.csv, convergence.png, checkpoint.pkl), so an
+interrupted comparison run again resumes where it stopped, and a finished one
+prints its table at once.  ``--landscape`` then evaluates, for every case, the
+cost along the straight line in log space from each search's gains to the
+paper's (``tuning.cost_along``) into ``--out``/<case>/landscape.csv and .png.
+
+Usage: python benchmarks/compare_tuners.py [--cases hawkmoth:0.2,cranefly:0.2,hoverfly:0.2] [--seeds 0,1]
+       [--workers 2] [--out out/compare-tuners] [--landscape]
 """
 
 import argparse
+import json
 import os
 import time
 from datetime import datetime, timezone
+from pathlib import Path
+
+ALGORITHMS = ("ga", "de")
+
+
+def tune(client, fmu_hash, species, w0, seed, algorithm, folder):
+    """One tuning at the authors' budget, resumed from its checkpoint in ``folder`` if there is one."""
+    from hoverfmu.cosim.studies import tuning
+
+    budget = tuning.AUTHORS_BUDGET
+    folder.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()[0]
+    result = tuning.tune_pid(client, fmu_hash, species, w0, budget.popsize, budget.maxiter, budget.stall, seed,
+                             native=True, algorithm=algorithm, checkpoint=folder / "checkpoint.pkl")
+    if result.resumed_at is None or not (folder / "best_gains.json").is_file():
+        tuning.write_tuning(folder, result)
+    stored = json.loads((folder / "best_gains.json").read_text())  # a finished one: its own times
+    return result, stored, load
+
+
+def landscape(client, fmu_hash, species, w0, found, folder):
+    """Cost along the log-space line from each search's gains to the paper's: CSV and PNG in ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hoverfmu.cosim.hover.results import save_figure, write_trace
+    from hoverfmu.cosim.studies import tuning
+
+    import numpy as np
+
+    paper = tuning.paper_gains(species, w0)
+    case = tuning.PidCost(species, w0, 10.0, 2.5e-4, fmu_hash, True)
+    figure, axis = plt.subplots(figsize=(7, 4))
+    rows, lines = [], []
+    for label, gains in found.items():
+        profile = tuning.cost_along(client, case, gains, paper, points=41)
+        top, start, end = tuning.barrier(profile)
+        lines.append(f"  {label}: cost {start:.6g} at its gains, {end:.6g} at the paper's, highest between "
+                     f"{top:.6g} ({100 * (top / max(start, end) - 1):+.1f} % above the dearer end)")
+        rows += [(len(lines) - 1, p["t"], p["kp"], p["ki"], p["kd"], p["cost"], tuning.OUTCOMES.index(p["outcome"]))
+                 for p in profile]
+        axis.plot([p["t"] for p in profile], [p["cost"] for p in profile], ".-", lw=0.8, label=label)
+    write_trace(folder / "landscape.csv", ["search", "t", "kp", "ki", "kd", "cost", "outcome"], np.array(rows))
+    axis.axvline(1.0, color="k", ls=":", lw=0.8)
+    axis.set_yscale("log")
+    axis.set_xlabel("t: gains = found^(1 - t) x paper^t (t = 0 the search's gains, t = 1 the paper's)")
+    axis.set_ylabel("tuning cost [m^2]")
+    axis.set_title(f"{species}, w0 = {w0:g} m/s: the cost between each search's gains and the paper's", fontsize=9)
+    axis.legend(fontsize=7)
+    figure.tight_layout()
+    save_figure(figure, folder / "landscape.png")
+    return lines
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", default="hawkmoth:0.2,hummingbird:0.2,hawkmoth:-0.2")
+    parser.add_argument("--cases", default="hawkmoth:0.2,cranefly:0.2,hoverfly:0.2")
     parser.add_argument("--seeds", default="0,1")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=Path("out/compare-tuners"))
+    parser.add_argument("--landscape", action="store_true", help="also the cost between the gains found")
     args = parser.parse_args()
 
     from hoverfmu.cosim.studies import tuning
@@ -34,26 +100,36 @@ def main():
 
     cases = [(name, float(w0)) for name, w0 in (c.split(":") for c in args.cases.split(","))]
     seeds = [int(s) for s in args.seeds.split(",")]
-    budget = tuning.AUTHORS_BUDGET
     print(f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, load average {os.getloadavg()[0]:.2f}; "
-          f"{budget.text()}; {args.workers} workers, native FMUs")
-    print("| case | seed | GA cost | GA generations / runs / s | DE cost | DE generations / runs / s | paper's gains' cost |")
-    print("|---|---|---|---|---|---|---|")
+          f"{tuning.AUTHORS_BUDGET.text()}; {args.workers} workers, native FMUs; -> {args.out}")
+    print("| case | seed | search | cost | vs paper's gains | generations (stop) | runs | wall [s] | CPU [s] | "
+          "load at start |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with open_client(args.workers) as client:
         fmu_hash = ship_fmus(client, read_fmus(None, ("native",)))
+        summary = []
         for species, w0 in cases:
+            found = {}
             for seed in seeds:
-                found = {}
-                for algorithm in ("ga", "de"):
-                    started = time.perf_counter()
-                    result = tuning.tune_pid(client, fmu_hash, species, w0, budget.popsize, budget.maxiter,
-                                             budget.stall, seed, native=True, algorithm=algorithm)
-                    found[algorithm] = (result, time.perf_counter() - started)
-                published = found["ga"][0].checks.get("paper", {}).get("cost")
-                cells = [f"{r.cost:.6g} | {r.nit} / {r.nfev} / {s:.0f}" for r, s in found.values()]
-                print(f"| {species} w0 = {w0:g} | {seed} | {' | '.join(cells)} | "
-                      f"{'n/a' if published is None else f'{published:.6g}'} |", flush=True)
-    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+                for algorithm in ALGORITHMS:
+                    folder = args.out / f"{species}_w0_{w0:g}" / f"{algorithm}-seed{seed}"
+                    result, stored, load = tune(client, fmu_hash, species, w0, seed, algorithm, folder)
+                    published = result.checks.get("paper", {}).get("cost")
+                    stop = "stall" if "no improvement" in result.message else "limit"
+                    print(f"| {species} w0 = {w0:g} | {seed} | {algorithm} | {result.cost:.6g} | "
+                          f"{100 * (result.cost / published - 1):+.2f} % | {result.nit} ({stop}) | {result.nfev} | "
+                          f"{stored['wall_time_s']:.0f} | {stored.get('cpu_s', float('nan')):.0f} | {load:.1f} |",
+                          flush=True)
+                    found[f"{algorithm} seed {seed}"] = result.gains
+                    summary.append((species, w0, seed, algorithm, result.cost, published))
+            if args.landscape:
+                for line in landscape(client, fmu_hash, species, w0, found, args.out / f"{species}_w0_{w0:g}"):
+                    print(f"{species} w0 = {w0:g}{line}", flush=True)
+    for species, w0 in cases:
+        for seed in seeds:
+            costs = {a: c for s, w, sd, a, c, _ in summary if (s, w, sd) == (species, w0, seed)}
+            print(f"{species} w0 = {w0:g}, seed {seed}: DE / GA cost = {costs['de'] / costs['ga']:.5f}")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}; {time.strftime('%H:%M')}")
 
 
 if __name__ == "__main__":
