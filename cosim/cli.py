@@ -48,7 +48,8 @@ def _assignment(text):
 
 
 def _scenario_options(parser):
-    parser.add_argument("scenario", nargs="?", help="TOML scenario file (flags override it)")
+    parser.add_argument("scenario", nargs="?", metavar="FILE",
+                        help="TOML scenario file (flags override it); for run also a TOML system file or an SSP file")
     parser.add_argument("--species", choices=SPECIES)
     parser.add_argument("--coefficients", choices=COEFFICIENT_SETS,
                         help="hawkmoth: 'default' = authors' code values, 'table' = paper Table II")
@@ -68,6 +69,11 @@ def _scenario_options(parser):
     parser.add_argument("--wiring", choices=WIRINGS)
     parser.add_argument("--param", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
                         help="override an FMU parameter, e.g. plant.kd1=0.035 or K=5000")
+    parser.add_argument("--controller-fmu", type=Path, dest="controller_fmu", metavar="FILE.fmu",
+                        help="a controller FMU from outside in place of hoverfmu's (with --connect)")
+    parser.add_argument("--connect", action="append", default=None, metavar="SOURCE=TARGET",
+                        help="one connection of the controller FMU, e.g. plant.z=controller.altitude or "
+                             "controller.u=plant.tau (repeatable)")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
@@ -79,6 +85,18 @@ def _native_option(parser):
 def _fmi_option(parser):
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=None,
                         help="FMI version of the FMUs: 2 (default) or 3, the native FMI 3.0 FMUs (implies --native)")
+
+
+def _bounds(text):
+    name, sep, span = text.partition("=")
+    low, colon, high = span.partition(":")
+    try:
+        low, high = float(low), float(high)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=LOW:HIGH, got {text!r}") from None
+    if not sep or not colon or not name.strip() or not (isfinite(low) and isfinite(high) and low < high):
+        raise argparse.ArgumentTypeError(f"expected NAME=LOW:HIGH with finite LOW < HIGH, got {text!r}")
+    return name.strip(), (low, high)
 
 
 def _positive_integer(text):
@@ -156,6 +174,22 @@ def _make_parser():
                       help="length of each cost run, s (default 10, as the paper)")
     tune.add_argument("--step", type=_number, help="communication step, s (default: the PID scenario's)")
     _cluster_options(tune)
+    generic = commands.add_parser("tune", help="find named parameters of a scenario (any controller FMU too) with "
+                                                "the tuning's GA on Dask (resumable)")
+    _scenario_options(generic)
+    generic.add_argument("--tune", action="append", required=True, type=_bounds, metavar="NAME=LOW:HIGH",
+                         help="a parameter and its bounds, e.g. controller.K=100:10000 (repeatable)")
+    generic.add_argument("--z-target", type=_number, default=0.0, dest="z_target",
+                         help="the cost is the sum of (z_target - z)^2 over the run's steps, m (default 0)")
+    _budget_options(generic, "")
+    generic.add_argument("--search-seed", type=_integer, default=0, dest="search_seed",
+                         help="seed of the search (default 0; --seed is the noise's)")
+    where = generic.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_integer, help="worker processes of a local Dask cluster")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster")
+    generic.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
+    _native_option(generic)
+    _fmi_option(generic)
     _verification_commands(commands)
     from hoverfmu.cosim.studies.plot import add_parser as add_plot_parser  # cheap: matplotlib loads on use
 
@@ -174,12 +208,28 @@ def _verification_commands(commands):
     which.add_argument("--scenario", action="extend", nargs="+", metavar="NAME",
                        help="stored traces by name (one or more; repeatable)")
     which.add_argument("--all", action="store_true", help="every stored trace")
+    which.add_argument("--fmu", type=Path, metavar="FILE.fmu",
+                       help="any FMU: its DefaultExperiment against the reference results it carries (fmi-ls-ref), "
+                            "or against --reference")
     verify.add_argument("--step", type=_number,
                         help="communication step, s (default: each trace's, 2e-3 ES and open loop, 2.5e-4 PID "
                              "and the diverging loop)")
     verify.add_argument("--convergence", action="store_true",
                         help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
                              "hawkmoth_es_z2_w0_0.2)")
+    verify.add_argument("--reference", type=Path, metavar="REF.csv",
+                        help="with --fmu: reference results in the FMI cross-check layout (an _ref.opt beside it gives "
+                             "the experiment)")
+    verify.add_argument("--input", type=Path, metavar="IN.csv", help="with --reference: the input CSV")
+    verify.add_argument("--rtol", type=_number, default=None, help="with --fmu: relative tolerance (default 1e-3)")
+    verify.add_argument("--atol", type=_number, default=None,
+                        help="with --fmu: absolute tolerance, times each signal's max|y_ref| (default 1e-4)")
+    verify.add_argument("--controller-fmu", type=Path, dest="controller_fmu", metavar="FILE.fmu",
+                        help="with --scenario/--all: this controller FMU in place of hoverfmu's (with --connect)")
+    verify.add_argument("--connect", action="append", default=None, metavar="SOURCE=TARGET",
+                        help="one connection of the controller FMU (repeatable)")
+    verify.add_argument("--param", type=_assignment, action="append", default=[], metavar="controller.NAME=VALUE",
+                        help="a parameter of the controller FMU (repeatable)")
     verify.add_argument("--traces", type=Path, help="folder of stored traces (default: the repository's traces/)")
     verify.add_argument("--fmu-dir", type=Path, help="folder with the .fmu files (default: build cache)")
     _native_option(verify)
@@ -191,10 +241,19 @@ def _verification_commands(commands):
     _fmi_option(ssp)
 
 
+OWN_CONTROLLER_ONLY = ("controller", "objective", "pid_gains", "wiring")
+
+
 def _scenario(args):
     options = {name: getattr(args, name, None) for name in (
         "species", "coefficients", "controller", "objective", "pid_gains", "w0", "t_end", "step",
-        "delay", "noise_var", "seed", "record_every", "wiring", "native", "fmi")}
+        "delay", "noise_var", "seed", "record_every", "wiring", "native", "fmi", "controller_fmu", "connect")}
+    if options["controller_fmu"] is not None:
+        options["controller_fmu"] = str(options["controller_fmu"])
+        given = [name for name in OWN_CONTROLLER_ONLY if options[name] is not None]
+        if given:
+            raise UsageError(f"--{given[0].replace('_', '-')} chooses among hoverfmu's controllers; with "
+                             "--controller-fmu the FMU is the controller and --connect its wiring")
     params = dict(args.param)
     if args.scenario:
         return load_scenario(args.scenario, params=params, **options)
@@ -202,6 +261,9 @@ def _scenario(args):
 
 
 def _title(scenario, solver):
+    if scenario.controller_fmu is not None:
+        return (f"{scenario.species}, controller {Path(scenario.controller_fmu).name}, w0 = {scenario.w0} m/s"
+                f"{f', delay {scenario.delay} s' if scenario.delay else ''} ({solver})")
     return (f"{scenario.species}, {scenario.controller}"
             f"{' J=' + scenario.objective if scenario.controller == 'es' else ''}, w0 = {scenario.w0} m/s"
             f"{f', delay {scenario.delay} s' if scenario.delay else ''}"
@@ -223,7 +285,64 @@ def _progress(total):
     return update
 
 
+SCENARIO_ONLY = ("species", "coefficients", "controller", "objective", "pid_gains", "w0", "delay", "noise_var", "seed",
+                 "wiring", "native", "fmi", "fmu_dir", "controller_fmu", "connect")
+"""Options of ``run`` that a system file does not take (it names its own FMUs, parameters and wiring)."""
+
+
+def _run_system(args, solver):
+    """``run SYSTEM.toml|SYSTEM.ssp``: any system of FMUs from a file (hoverfmu.cosim.hover.systems)."""
+    from hoverfmu.cosim.hover.systems import SystemFileError, load_system, summary_of, write_system_run
+    from hoverfmu.cosim.master.execution import simulate, step_count
+    from hoverfmu.cosim.master.slave import FmuCallError
+    from hoverfmu.cosim.master.system import InvalidSystemError
+
+    given = [name for name in SCENARIO_ONLY if getattr(args, name, None) not in (None, [], False)]
+    if solver != "co-simulation" or given:
+        what = "the reference solver" if solver != "co-simulation" else f"--{given[0].replace('_', '-')}"
+        raise UsageError(f"{what} applies to scenarios; {args.scenario} is a system file, which names its own FMUs")
+    try:
+        with load_system(args.scenario, args.step, args.t_end, args.record_every, args.param) as loaded:
+            progress = _progress(step_count(loaded.t_end, loaded.step))
+            result = simulate(loaded.system, loaded.fmu_paths, loaded.step, loaded.t_end, loaded.record_every,
+                              progress)
+            summary = summary_of(result, loaded)
+    except (SystemFileError, InvalidSystemError, FileNotFoundError) as error:
+        raise UsageError(str(error)) from None
+    except FmuCallError as error:  # an FMU rejected its set-up
+        raise UsageError(_call_error(error)) from None
+    write_system_run(args.out, result, summary, f"{Path(args.scenario).name} ({solver})", args.plot)
+    print(f"{solver}: {summary['status']}, {len(result.columns) - 1} columns, {summary['steps']} steps in "
+          f"{summary['wall_time_s']:.2f} s -> {args.out}")
+    return _exit_status(summary)
+
+
+def _exit_status(summary):
+    """0 for a run that ended ok; 1, with the run's message on stderr, for one that diverged or failed."""
+    if summary["status"] != "ok":
+        print(f"hoverfmu: {summary['message']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _call_error(error):
+    """The one line of an FmuCallError at set-up; an instantiation that fails without a word says the likely why."""
+    text = str(error)
+    if "Instantiate" in error.function and error.reason == "no message logged":
+        text += " (an FMU refuses to instantiate when the GUID or instantiationToken of its model description " \
+                "is not its binary's)"
+    return text
+
+
 def _run(args, solver):
+    from hoverfmu.cosim.hover.systems import is_system_file
+
+    if args.scenario and is_system_file(args.scenario):
+        return _run_system(args, solver)
+    return _run_scenario(args, solver)
+
+
+def _run_scenario(args, solver):
     from hoverfmu.cosim.hover.api import reference, run
     from hoverfmu.cosim.master.execution import step_count
     from hoverfmu.cosim.hover.results import write_run
@@ -231,12 +350,17 @@ def _run(args, solver):
     from hoverfmu.cosim.master.system import InvalidSystemError
 
     scenario = _scenario(args)
+    if solver != "co-simulation" and scenario.controller_fmu is not None:
+        raise UsageError("the reference solver solves hoverfmu's own controllers' equations; a controller FMU from "
+                         "outside has none it can solve (co-simulate it with run)")
     try:
         if solver == "co-simulation":
             result, summary = run(scenario, args.fmu_dir, _progress(step_count(scenario.t_end, scenario.step)))
         else:
             result, summary = reference(scenario)
-    except (FmuCallError, InvalidSystemError) as error:  # an FMU rejected its set-up, or does not fit: bad input
+    except FmuCallError as error:  # an FMU rejected its set-up: bad input
+        raise UsageError(_call_error(error)) from None
+    except InvalidSystemError as error:  # the system does not fit its FMUs
         raise UsageError(str(error)) from None
     except FileNotFoundError as error:
         raise UsageError(str(error)) from None
@@ -245,10 +369,7 @@ def _run(args, solver):
     write_run(args.out, result, summary, _title(scenario, solver), scenario.setup.frequency, args.plot)
     print(f"{solver}: {summary['status']}, final z = {summary['final_z']:.6g} m, "
           f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s -> {args.out}")
-    if summary["status"] != "ok":
-        print(f"hoverfmu: {summary['message']}", file=sys.stderr)
-        return 1
-    return 0
+    return _exit_status(summary)
 
 
 def _build(args):
@@ -312,13 +433,15 @@ def _cluster_inputs(args, kinds=None):
 
 
 def _sweep(args):
-    from hoverfmu.cosim.studies.dask_runner import ClusterError, content_hash, open_client, ship_fmus
+    from hoverfmu.cosim.studies.dask_runner import (ClusterError, content_hash, controller_files, open_client,
+                                                    ship_fmus)
     from hoverfmu.cosim.studies.sweep import ResultStore, SweepError, execute_sweep, load_sweep, summary_lines
 
     try:
         overrides = {**({"native": True} if args.native else {}), **({} if args.fmi is None else {"fmi": args.fmi})}
         sweep = load_sweep(args.sweep_file, overrides)
         files = _cluster_inputs(args, sweep.kinds)
+        files.update(controller_files(sorted(sweep.controller_fmus)))
         fmu_hash = content_hash(files)
         ResultStore(args.out).check(fmu_hash)
         with open_client(args.workers, args.scheduler) as client:
@@ -400,6 +523,43 @@ def _tune_pid(args):
     return 0
 
 
+def _tune(args):
+    from hoverfmu.cosim.studies.dask_runner import ClusterError, controller_files, open_client, ship_fmus
+    from hoverfmu.cosim.studies.parameter_tuning import tune_parameters, write_parameter_tuning
+    from hoverfmu.cosim.studies.tuning import AUTHORS_BUDGET
+
+    if args.search_seed < 0:
+        raise UsageError(f"--search-seed must be >= 0, got {args.search_seed}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    bounds = dict(args.tune)
+    if len(bounds) != len(args.tune):
+        raise UsageError("each parameter is tuned once: one --tune NAME=LOW:HIGH per name")
+    scenario = _scenario(args)  # ScenarioError: exit 2
+    if args.fmi == 3:
+        raise UsageError("tune runs FMI 2.0 FMUs of hoverfmu's (the FMUs shipped to the workers)")
+    budget = _budget(args, AUTHORS_BUDGET)
+    args.native = scenario.native
+    files = _cluster_inputs(args)
+    if scenario.controller_fmu is not None:
+        files.update(controller_files([scenario.controller_fmu]))
+    try:
+        with open_client(args.workers, args.scheduler) as client:
+            fmu_hash = ship_fmus(client, files)
+            result = tune_parameters(client, fmu_hash, scenario, bounds, budget, args.search_seed, args.z_target,
+                                     progress=True, checkpoint=args.out / "checkpoint.pkl")
+    except (ClusterError, ValueError) as error:
+        raise UsageError(str(error)) from None
+    write_parameter_tuning(args.out, result)
+    values = ", ".join(f"{name} = {value:.6g}" for name, value in result.values.items())
+    check = result.check
+    print(f"{values}: cost {result.cost:.6g} m^2 ({result.nfev} runs, {result.nit} generations, {result.message}; "
+          f"{result.wall_time_s:.0f} s) -> {args.out}")
+    print(f"  run with them: {check['status']}, final z {_fixed(check['final_z'])} m, overshoot "
+          f"{_fixed(check['overshoot_pct'])} %, settling {_fixed(check['settling_time_s'])} s")
+    return 0 if result.cost < result.failure_cost else 1
+
+
 def _regenerate_traces(args):
     from hoverfmu.cosim.verification.traces import CATALOG, TRACES_DIR, in_checkout, regenerate
 
@@ -415,18 +575,47 @@ def _regenerate_traces(args):
     return 0
 
 
+def _verify_fmu(args):
+    """``verify --fmu FILE.fmu [--reference REF.csv [--input IN.csv]]``: any FMU against reference results."""
+    from hoverfmu.cosim.master.slave import FmuCallError
+    from hoverfmu.cosim.master.system import InvalidSystemError
+    from hoverfmu.cosim.verification import fmu_reference
+
+    given = [flag for flag, value in (("--convergence", args.convergence), ("--controller-fmu", args.controller_fmu),
+                                      ("--connect", args.connect), ("--param", args.param),
+                                      ("--native", args.native), ("--fmi", args.fmi), ("--fmu-dir", args.fmu_dir),
+                                      ("--traces", args.traces)) if value]
+    if given:
+        raise UsageError(f"{given[0]} goes with the stored traces (--scenario, --all), not with --fmu")
+    rtol = fmu_reference.RTOL if args.rtol is None else args.rtol
+    atol = fmu_reference.ATOL if args.atol is None else args.atol
+    try:
+        experiment, deviations, source = fmu_reference.verify_fmu(args.fmu, args.reference, args.input, args.step,
+                                                                  None, rtol, atol)
+    except (fmu_reference.ReferenceError_, InvalidSystemError) as error:
+        raise UsageError(str(error)) from None
+    except FmuCallError as error:
+        raise UsageError(_call_error(error)) from None
+    print(fmu_reference.table(args.fmu, experiment, deviations, source, rtol, atol))
+    return 0 if all(d.passed for d in deviations) else 1
+
+
 def _verify(args):
     from hoverfmu.cosim.master.system import InvalidSystemError
     from hoverfmu.cosim.verification import verify
     from hoverfmu.cosim.hover.fmu_store import fmu_paths
     from hoverfmu.cosim.verification.traces import TRACES_DIR, stored_names
 
+    if args.fmu is not None:
+        return _verify_fmu(args)
+    if args.reference is not None or args.input is not None or args.rtol is not None or args.atol is not None:
+        raise UsageError("--reference, --input, --rtol and --atol go with --fmu FILE.fmu")
     folder = args.traces or TRACES_DIR
     step = args.step  # None: each trace at its scenario's step
     if step is not None and step <= 0:
         raise UsageError(f"step must be > 0 s, got {step!r}")
     if not (args.convergence or args.all or args.scenario):
-        raise UsageError("give --scenario NAME ..., --all or --convergence")
+        raise UsageError("give --scenario NAME ..., --all, --convergence or --fmu FILE.fmu")
     names = stored_names(folder) if args.all else args.scenario or [verify.CONVERGENCE_SCENARIO]
     if not names:
         raise UsageError(f"no stored traces in {folder}")
@@ -444,10 +633,23 @@ def _verify(args):
                                                                          fmu_dir=args.fmu_dir, native=native,
                                                                          fmi=fmi)))
             return 0
-        results = verify.verify(names, step, folder, args.fmu_dir, native, fmi)
+        controller = None
+        if args.controller_fmu is not None:
+            if args.convergence:
+                raise UsageError("--convergence runs hoverfmu's own controllers; verify a controller FMU with "
+                                 "--scenario or --all")
+            controller = {"controller_fmu": str(args.controller_fmu), "connect": args.connect,
+                          "params": {name if name.startswith("controller.") else f"controller.{name}": value
+                                     for name, value in args.param}}
+        elif args.connect or args.param:
+            raise UsageError("--connect and --param go with --controller-fmu FILE.fmu")
+        results = verify.verify(names, step, folder, args.fmu_dir, native, fmi, controller)
     except (verify.VerifyError, FileNotFoundError, InvalidSystemError) as error:
         raise UsageError(str(error)) from None
-    print(verify.table(results, step, ("native" if native else "pythonfmu") + (" FMI 3.0" if fmi == 3 else "")))
+    kind = ("native" if native else "pythonfmu") + (" FMI 3.0" if fmi == 3 else "")
+    if controller is not None:
+        kind += f", controller {args.controller_fmu.name}"
+    print(verify.table(results, step, kind))
     return 0 if verify.all_passed(results) else 1
 
 
@@ -530,7 +732,7 @@ def _plot(args):
         raise UsageError(str(error)) from None
 
 
-COMMANDS = {"build": _build, "convert-store": _convert_store, "plot": _plot, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
+COMMANDS = {"build": _build, "convert-store": _convert_store, "tune": _tune, "plot": _plot, "species": _species, "sweep": _sweep, "tune-pid": _tune_pid, "reproduce": _reproduce,
             "run": lambda args: _run(args, "co-simulation"),
             "reference": lambda args: _run(args, "reference"),
             "regenerate-traces": _regenerate_traces, "verify": _verify, "export-ssp": _export_ssp}
