@@ -68,13 +68,14 @@ def _evaluate(case, paths, values, threshold, controller_fmu):
     except FmuCallError:  # an FMU rejected its set-up
         return failure_cost(t_end, step, 0.0), "failed", 0.0, 0.0
     if result.status != "ok":
-        failed_at = result.failed_at_s
+        failed_at = min(result.failed_at_s, result.steps * step)  # whole steps, as tuning._evaluate
         return failure_cost(t_end, step, failed_at), "failed", failed_at, min(failed_at / t_end, 1.0)
     return float(np.sum((case.z_target - result.column("z")) ** 2)), "completed", None, 1.0
 
 
 def evaluate_parameters(case, candidates, thresholds=None):
-    """On a Dask worker: [(cost, outcome, failed_at_s, share simulated, seconds)] of ``candidates`` (value tuples)."""
+    """On a Dask worker: [(cost, outcome, failed_at_s, share simulated, seconds, CPU seconds)] of ``candidates``
+    (value tuples), as :func:`hoverfmu.cosim.studies.tuning.evaluate_batch`."""
     from hoverfmu.cosim.hover.fmu_store import fmu_paths
     from hoverfmu.cosim.studies.dask_runner import shipped_controller, worker_fmu_dir
 
@@ -86,10 +87,10 @@ def evaluate_parameters(case, candidates, thresholds=None):
     thresholds = [math.inf] * len(candidates) if thresholds is None else thresholds
     out = []
     for values, threshold in zip(candidates, thresholds):
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         cost, outcome, failed_at, share = _evaluate(case, paths, tuple(map(float, values)), float(threshold),
                                                     controller)
-        out.append((cost, outcome, failed_at, share, time.perf_counter() - started))
+        out.append((cost, outcome, failed_at, share, time.perf_counter() - started, time.thread_time() - cpu))
     return out
 
 
