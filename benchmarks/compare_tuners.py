@@ -1,15 +1,16 @@
-"""pymoo's GA against scipy's differential evolution on the PID tuning problem, at the authors' budget.
+"""pymoo's GA against scipy's differential evolution on the PID tuning problem, at the same budget.
 
 Both searches are ``hoverfmu.cosim.studies.tuning.tune_pid`` (``algorithm="ga"``
 and ``"de"``) on the same problem: the paper's bounds and cost (10 s runs at
-the PID's default step, native FMUs), a population of 50, up to 300
-generations after the initial population, stopping after 50 generations
-without an improvement of more than 1e-6 relative, the same batches and the
+the PID's default step, native FMUs), by default the authors' budget (a
+population of 50, up to 300 generations after the initial population,
+stopping after 50 generations without an improvement of more than 1e-6
+relative; --popsize, --maxiter, --stall set another), the same batches and the
 same kind of early stopping (which changes none of either's decisions; see
 the tuning module's docstring).  Differential evolution is scipy's with its
 defaults (best1bin, mutation dithered in (0.5, 1), recombination 0.7),
 ``updating="deferred"``, no polish, started from a Latin hypercube of exactly
-50 points.  Both seeded.  Prints, per case and seed, each search's best cost,
+the population's size.  Both seeded.  Prints, per case and seed, each search's best cost,
 generations, evaluations, wall time, CPU time of the evaluations on the
 workers (which other work on the machine does not inflate) and the load
 average, and the paper's gains' cost in the same loop.
@@ -22,7 +23,8 @@ cost along the straight line in log space from each search's gains to the
 paper's (``tuning.cost_along``) into ``--out``/<case>/landscape.csv and .png.
 
 Usage: python benchmarks/compare_tuners.py [--cases hawkmoth:0.2,cranefly:0.2,hoverfly:0.2] [--seeds 0,1]
-       [--workers 2] [--out out/compare-tuners] [--landscape]
+       [--workers 2] [--out out/compare-tuners] [--landscape] [--popsize 50 --maxiter 300 --stall 50]
+(the default budget is the authors'; --out gets a folder per budget)
 """
 
 import argparse
@@ -35,11 +37,10 @@ from pathlib import Path
 ALGORITHMS = ("ga", "de")
 
 
-def tune(client, fmu_hash, species, w0, seed, algorithm, folder):
-    """One tuning at the authors' budget, resumed from its checkpoint in ``folder`` if there is one."""
+def tune(client, fmu_hash, species, w0, seed, algorithm, folder, budget):
+    """One tuning with ``budget`` (a tuning.Budget), resumed from its checkpoint in ``folder`` if there is one."""
     from hoverfmu.cosim.studies import tuning
 
-    budget = tuning.AUTHORS_BUDGET
     folder.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()[0]
     result = tuning.tune_pid(client, fmu_hash, species, w0, budget.popsize, budget.maxiter, budget.stall, seed,
@@ -93,6 +94,9 @@ def main():
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("out/compare-tuners"))
     parser.add_argument("--landscape", action="store_true", help="also the cost between the gains found")
+    parser.add_argument("--popsize", type=int, default=50, help="population of both searches (default 50)")
+    parser.add_argument("--maxiter", type=int, default=300, help="generations at most (default 300)")
+    parser.add_argument("--stall", type=int, default=50, help="generations without improvement (default 50)")
     args = parser.parse_args()
 
     from hoverfmu.cosim.studies import tuning
@@ -100,8 +104,10 @@ def main():
 
     cases = [(name, float(w0)) for name, w0 in (c.split(":") for c in args.cases.split(","))]
     seeds = [int(s) for s in args.seeds.split(",")]
+    budget = tuning.Budget(args.popsize, args.maxiter, args.stall)
+    args.out = args.out / f"p{budget.popsize}-g{budget.maxiter}-s{budget.stall}"
     print(f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, load average {os.getloadavg()[0]:.2f}; "
-          f"{tuning.AUTHORS_BUDGET.text()}; {args.workers} workers, native FMUs; -> {args.out}")
+          f"{budget.text()}; {args.workers} workers, native FMUs; -> {args.out}")
     print("| case | seed | search | cost | vs paper's gains | generations (stop) | runs | wall [s] | CPU [s] | "
           "load at start |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -113,7 +119,7 @@ def main():
             for seed in seeds:
                 for algorithm in ALGORITHMS:
                     folder = args.out / f"{species}_w0_{w0:g}" / f"{algorithm}-seed{seed}"
-                    result, stored, load = tune(client, fmu_hash, species, w0, seed, algorithm, folder)
+                    result, stored, load = tune(client, fmu_hash, species, w0, seed, algorithm, folder, budget)
                     published = result.checks.get("paper", {}).get("cost")
                     stop = "stall" if "no improvement" in result.message else "limit"
                     print(f"| {species} w0 = {w0:g} | {seed} | {algorithm} | {result.cost:.6g} | "
