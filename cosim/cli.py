@@ -706,7 +706,7 @@ def _reproduce(args):
                 costs, reproduce.planned_work(args.quick, plan, budget, kind, study), workers, fixed)
             print(f"hoverfmu reproduce: expected duration about {expected['total_s'] / 60:.1f} min on {workers} "
                   f"workers (of it the GA about {expected['tuning_s'] / 60:.1f} min, at most "
-                  f"{expected['tuning_bound_s'] / 60:.0f} min), from the measured cost of a run of each kind and the "
+                  f"{expected['tuning_bound_s'] / 60:.1f} min), from the measured cost of a run of each kind and the "
                   "plan's run counts; a rerun skips what is stored", flush=True)
             store = args.out / "runs"
             results = reproduce.reproduce(args.out, args.quick, reproduce.dask_runner(client, fmu_hash, store),

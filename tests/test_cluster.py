@@ -218,7 +218,7 @@ def test_a_tuning_whose_worker_is_killed_mid_generation_ends_with_the_same_gains
     try:
         victim = worker_address(probe, "victim")
         out = tmp_path / "out"
-        budget = ["--popsize", "8", "--maxiter", "4", "--stall", "50", "--seed", "2"]
+        budget = ["--popsize", "8", "--maxiter", "4", "--stall", "50", "--seed", "2", "--t-end", "4"]  # 4 s runs: cheap
         process = subprocess.Popen([sys.executable, "-m", "hoverfmu.cosim.cli", "tune-pid", "--species", "hawkmoth",
                                     *budget, "--fmi", "3", "--fmu-dir", str(native3_fmu_dir), "--scheduler", address,
                                     "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -232,7 +232,8 @@ def test_a_tuning_whose_worker_is_killed_mid_generation_ends_with_the_same_gains
     assert process.returncode == 0, stderr
     found = json.loads((out / "best_gains.json").read_text())
     fmu_hash = ship_fmus(probe, read_fmus(native3_fmu_dir, ("native-fmi3",)))
-    alone = tune_pid(probe, fmu_hash, "hawkmoth", popsize=8, maxiter=4, stall=50, seed=2, fmi=3, check_t_end=1.0)
+    alone = tune_pid(probe, fmu_hash, "hawkmoth", popsize=8, maxiter=4, stall=50, seed=2, t_end=4.0, fmi=3,
+                     check_t_end=1.0)
     assert (found["kp"], found["ki"], found["kd"], found["cost"]) == (*alone.gains, alone.cost)
     evaluations = np.loadtxt(out / "evaluations.csv", delimiter=",", skiprows=1)  # written with %.10g
     assert np.array_equal(evaluations, [[float(f"{v:.10g}") for v in row] for row in alone.evaluations])

@@ -207,3 +207,28 @@ def test_a_quick_report_runs_section_11_with_the_native_fmus_and_says_so(tmp_pat
     text = (tmp_path / "report.md").read_text()
     assert "the GA's (section 6) and those of section 11 with the native (C) FMUs" in text
     assert json.loads((tmp_path / "results.json").read_text())["study_native"] is True
+
+
+def test_section_6_reads_the_cost_between_our_gains_and_the_papers(tmp_path):
+    """Where our GA's cost is above the paper's gains', the cost along the line between them: a maximum above
+    both ends is a barrier (two basins), none is a slope; a best that is a failed run gets no profile."""
+    from hoverfmu.cosim.studies.tuning import TuningResult
+
+    def result(cost, paper_cost):
+        return TuningResult({}, (1e-4, 1e-4, 1e-5), cost, 1, 1, "", 100.0,
+                            checks={"paper": {"cost": paper_cost, "gains": {"kp": 1.0, "ki": 1.0, "kd": 1.0}}})
+    results = {("cranefly", 0.2): result(11.0, 7.0), ("bumblebee", 0.2): result(150.0, 90.0),
+               ("hawkmoth", 0.2): result(5.8, 6.0)}
+    asked = []
+
+    def profile(species, w0, start, end):
+        asked.append(species)
+        top = 20.0 if species == "cranefly" else 5.0
+        return [{"t": t, "cost": c} for t, c in ((-0.25, 12.0), (0.0, 11.0), (0.5, top), (1.0, 7.0), (1.25, 8.0))]
+    report = Report(tmp_path)
+    paragraphs = reproduce._basins(report, results, profile)
+    assert asked == ["cranefly"]  # the bumblebee's best failed; the hawkmoth's is cheaper than the paper's
+    assert "cranefly at w0 = 0.2: the cost rises to 20" in paragraphs[0] and "a barrier" in paragraphs[0]
+    assert "bumblebee at w0 = 0.2: the search found no gains whose run completes" in paragraphs[0]
+    assert list(report.results["ga_cost_profiles"]) == ["cranefly/0.2"] and (tmp_path / "ga_cost_profiles.png").is_file()
+    assert reproduce._basins(report, {("hawkmoth", 0.2): results[("hawkmoth", 0.2)]}, profile) == []

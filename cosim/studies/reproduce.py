@@ -447,11 +447,15 @@ def _basins(report, results, profile):
     from hoverfmu.cosim.studies.tuning import barrier
 
     dearer = [case for case, r in results.items() if r.cost > r.checks["paper"]["cost"]]
+    unstable = [case for case in dearer if results[case].cost >= results[case].failure_cost]
+    dearer = [case for case in dearer if case not in unstable]
+    lines = [f"{species} at w0 = {w0:g}: the search found no gains whose run completes (its best run failed), "
+             "too small a budget to say where the basins lie" for species, w0 in unstable]
     if profile is None or not dearer:
-        return []
+        return [f"Where our cost is above the paper's gains': {'; '.join(lines)}."] if lines else []
     plt = _plt()
     fig, axis = plt.subplots(figsize=(7, 3.8))
-    found, lines = {}, []
+    found = {}
     for species, w0 in dearer:
         r = results[(species, w0)]
         points = profile(species, w0, r.gains, tuple(r.checks["paper"]["gains"].values()))
