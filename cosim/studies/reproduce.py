@@ -466,12 +466,12 @@ def _basins(report, results, profile):
         if top is not None and top > max(ours, theirs):
             lines.append(f"{species} at w0 = {w0:g}: the cost rises to {fmt(top, '.5g')} between our gains "
                          f"({fmt(ours, '.5g')}) and the paper's ({fmt(theirs, '.5g')}), "
-                         f"{100 * (top / max(ours, theirs) - 1):.1f} % above the dearer end: a barrier, so the "
-                         "search stopped in another basin")
+                         f"{100 * (top / max(ours, theirs) - 1):.1f} % above the dearer end: a barrier on that "
+                         "line (another basin, or a curved valley)")
         else:
             lines.append(f"{species} at w0 = {w0:g}: no barrier on that line (highest between the ends "
                          f"{fmt(top, '.5g')}, ours {fmt(ours, '.5g')}, the paper's {fmt(theirs, '.5g')}): the search "
-                         "stopped on a slope that leads to the paper's gains")
+                         "stopped on a slope that leads down to the paper's gains")
     report.results["ga_cost_profiles"] = found
     axis.axvline(0.0, color="0.5", ls=":", lw=0.8)
     axis.axvline(1.0, color="k", ls=":", lw=0.8)

@@ -573,15 +573,15 @@ def _checks(client, case, found, published, t_end):
 def cost_along(client, case, start, end, points=25, reach=0.25):
     """The tuning cost of ``case`` (a :class:`PidCost`) along the straight line in log space from gains
     ``start`` to gains ``end``: gains start^(1 - t) * end^t for ``points`` values of t evenly spaced in
-    [-reach, 1 + reach] (t = 0 is ``start``, t = 1 ``end``), evaluated on the cluster in batches.
+    [-reach, 1 + reach] and t = 0 (``start``) and 1 (``end``), evaluated on the cluster in batches.
 
     Gains that differ by factors are compared along a geometric path, on which each gain keeps its sign and
     moves by the same factor per step.  Returns [{"t", "kp", "ki", "kd", "cost", "outcome"}], t increasing;
     a failed run's cost is :func:`failure_cost`.  The cost landscape between two results of a search: a
-    barrier between them says they lie in two basins.
+    rise between them says that no straight descending path joins them (two basins, or a curved valley).
     """
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
-    ts = np.linspace(-reach, 1.0 + reach, points)
+    ts = np.union1d(np.linspace(-reach, 1.0 + reach, points), [0.0, 1.0])  # both ends exactly among them
     candidates = [tuple(map(float, start ** (1.0 - t) * end ** t)) for t in ts]
     rows = BatchEvaluator(client, case)(candidates, [math.inf] * len(candidates))
     return [{"t": float(t), **dict(zip(GAIN_NAMES, gains)), "cost": float(row[0]), "outcome": row[1]}
