@@ -122,19 +122,23 @@ def main():
                     result, stored, load = tune(client, fmu_hash, species, w0, seed, algorithm, folder, budget)
                     published = result.checks.get("paper", {}).get("cost")
                     stop = "stall" if "no improvement" in result.message else "limit"
-                    print(f"| {species} w0 = {w0:g} | {seed} | {algorithm} | {result.cost:.6g} | "
-                          f"{100 * (result.cost / published - 1):+.2f} % | {result.nit} ({stop}) | {result.nfev} | "
+                    failed = result.cost >= result.failure_cost  # no candidate's run completed
+                    versus = "no run completed" if failed else f"{100 * (result.cost / published - 1):+.2f} %"
+                    print(f"| {species} w0 = {w0:g} | {seed} | {algorithm} | {result.cost:.6g} | {versus} | "
+                          f"{result.nit} ({stop}) | {result.nfev} | "
                           f"{stored['wall_time_s']:.0f} | {stored.get('cpu_s', float('nan')):.0f} | {load:.1f} |",
                           flush=True)
                     found[f"{algorithm} seed {seed}"] = result.gains
-                    summary.append((species, w0, seed, algorithm, result.cost, published))
+                    summary.append((species, w0, seed, algorithm, None if failed else result.cost, published))
             if args.landscape:
                 for line in landscape(client, fmu_hash, species, w0, found, args.out / f"{species}_w0_{w0:g}"):
                     print(f"{species} w0 = {w0:g}{line}", flush=True)
     for species, w0 in cases:
         for seed in seeds:
             costs = {a: c for s, w, sd, a, c, _ in summary if (s, w, sd) == (species, w0, seed)}
-            print(f"{species} w0 = {w0:g}, seed {seed}: DE / GA cost = {costs['de'] / costs['ga']:.5f}")
+            ratio = ("n/a (a search found no completed run)" if None in costs.values()
+                     else f"{costs['de'] / costs['ga']:.5f}")
+            print(f"{species} w0 = {w0:g}, seed {seed}: DE / GA cost = {ratio}")
     print(f"load average at the end {os.getloadavg()[0]:.2f}; {time.strftime('%H:%M')}")
 
 
