@@ -32,9 +32,11 @@ stopping rule, bounds and cost drive pymoo's single-objective ``GA``:
   FunctionTolerance) for ``stall`` generations in a row.  Seeded; the costs
   are deterministic, so a seed gives identical gains on any number of
   workers and batches, and after any interruption (:func:`tune_pid`'s
-  checkpoint).  Why the GA and not scipy's differential evolution with the
-  same population and stopping rule: measured, it found lower costs
-  (docs/tuning.md; ``benchmarks/compare_tuners.py``).
+  checkpoint).  The GA is the default as the authors' algorithm; measured
+  against scipy's differential evolution with the same population and
+  stopping rule, DE found lower costs where both found stable gains, the GA
+  found small stable regions (the cranefly's) more often (docs/tuning.md;
+  ``benchmarks/compare_tuners.py``).
 * **stopped early**: a candidate whose partial cost (the sum so far, checked
   every 1000 steps) already exceeds the cost of the *worst* member of the
   current population is stopped and recorded as ``stopped`` with that
