@@ -64,13 +64,15 @@ def start_worker(address, home, name, python=sys.executable):
 
 
 def stop(processes):
+    """Stop the workers, then the scheduler (the last started first): a worker stopped together with its
+    scheduler spends its shutdown retrying the connection."""
     for process in reversed(processes):
         process.terminate()
-    for process in processes:
         try:
             process.wait(timeout=20)
         except subprocess.TimeoutExpired:
             process.kill()
+            process.wait()
 
 
 def worker_address(probe, name):

@@ -345,6 +345,8 @@ def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir
     done = _finished(out)
     assert 2 <= done < total, "the kill came too late to test anything"
     _assert_store_is_whole(out, total)
+    if how == signal.SIGINT:
+        return  # the store is whole as after SIGKILL; resuming it is the SIGKILL case's (a cluster start less)
 
     rerun = subprocess.run([sys.executable, "-m", "hoverfmu.cosim.cli", "sweep", str(sweep), "--workers", "2",
                             "--fmu-dir", str(fmu_dir), "--out", str(out)], capture_output=True, text=True,
