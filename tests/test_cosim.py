@@ -122,20 +122,9 @@ def test_fmi_3_in_a_scenario_file_and_on_the_command_line(tmp_path, capsys, fmu_
 
 
 @pytest.fixture(scope="session")
-def fmi3_fmu_dir(tmp_path_factory):
-    """hoverfmu's three models as native FMI 3.0 FMUs, built once."""
-    from hoverfmu.cosim.hover.fmu_store import fmi_build_missing
-    from hoverfmu.fmus.build import build_all_isolated
-    from hoverfmu.fmus.compiler import missing_reason
-
-    why = fmi_build_missing()
-    if why is not None:
-        pytest.skip(f"the FMI 3.0 build is missing: {why}")
-    if missing_reason("linux64") is not None:
-        pytest.skip(f"{missing_reason('linux64')}: the native FMUs have no binary to load here")
-    out = tmp_path_factory.mktemp("fmi3_fmus")
-    build_all_isolated(out, kind="native", fmi=3)
-    return out
+def fmi3_fmu_dir(native3_fmu_dir):
+    """hoverfmu's models as native FMI 3.0 FMUs: the session's build."""
+    return native3_fmu_dir
 
 
 @pytest.mark.parametrize("options", [dict(), dict(controller="pid", t_end=1.0)], ids=["es", "pid"])
