@@ -2,7 +2,7 @@
 
 * No drift: both kinds step by step through our master, on every species,
   controller and objective (and the ES filter options), must give the same
-  trajectory to 1e-10 relative over 1 s (issue 9's bound; today they agree
+  trajectory to 1e-10 relative over 1 s (the kinds' bound; today they agree
   bit for bit), and each model alone under seeded random inputs and step
   lengths, so that a difference points at one model.
 * Model Exchange: the plant under fmpy's CVode against the stored open-loop
@@ -45,7 +45,7 @@ from hoverfmu.fmus.models import model_class
 from test_native_host import HOST_SOURCE, host_arguments
 
 DRIFT_REL = 1e-10
-"""Issue 9's bound on the difference of the two kinds, relative to each signal's largest magnitude."""
+"""The bound on the difference of the two kinds, relative to each signal's largest magnitude."""
 
 
 def disagreeing_columns(a, b, rel):

@@ -172,7 +172,7 @@ def first_time_beyond(t, z, level):
 def test_reference_of_the_diverging_hawkmoth_run_stops_at_divergence(hawkmoth_40s_reference):
     code, summary, (columns, trace) = hawkmoth_40s_reference
     assert code == 1 and summary["status"] == "diverged"
-    # issue 10's independent RK4 (h = 1e-4 and 1e-5 s) diverges at 29.3 s, stated to 0.1 s
+    # an independent RK4 (h = 1e-4 and 1e-5 s) diverges at 29.3 s, stated to 0.1 s
     assert summary["failed_at_s"] == pytest.approx(29.3, abs=0.05)
     # the solve stops there (a terminal event) and keeps only the requested samples, one per 2 ms
     # step up to the divergence: without the event it crawls on to 40 s through the blow-up
