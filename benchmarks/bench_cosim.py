@@ -55,6 +55,8 @@ REPO = HERE.parent
 RK45 = """
 from math import pi
 from scipy.integrate import solve_ivp
+
+from common import load_average, machine, timed
 from hoverfmu.fmus.common import physics
 from hoverfmu.fmus.common.species import species_parameters
 p = species_parameters("hawkmoth")
@@ -77,20 +79,6 @@ RK4_STEP = 1e-4
 
 
 # --- the machine ------------------------------------------------------------------
-
-def machine():
-    model = "unknown CPU"
-    try:
-        model = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return f"{model}, {os.cpu_count()} logical cores ({usable} usable), {platform.system()} {platform.release()}"
-
-
-def load_average():
-    return "/".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
-
 
 # --- the C loops -----------------------------------------------------------------
 
@@ -241,16 +229,7 @@ def loop_timer():
     from hoverfmu.cosim.master import compiled, execution
 
     originals, times = (execution._loop, compiled.run), []
-
-    def timed(function):
-        def timed_loop(*args):
-            started = time.perf_counter()
-            try:
-                return function(*args)
-            finally:
-                times.append(time.perf_counter() - started)
-        return timed_loop
-    execution._loop, compiled.run = (timed(f) for f in originals)
+    execution._loop, compiled.run = (timed(f, times) for f in originals)
     try:
         yield times
     finally:
@@ -460,16 +439,7 @@ def timed_baseline_run(modules, system, paths, step, t_end, python_loop):
     """Loop seconds of the baseline master's simulate (its loops timed as :func:`loop_timer` times ours)."""
     execution, compiled = modules
     times, originals, compiled_run = [], (execution._loop, compiled.run), compiled._run
-
-    def timed(function):
-        def timed_loop(*args):
-            started = time.perf_counter()
-            try:
-                return function(*args)
-            finally:
-                times.append(time.perf_counter() - started)
-        return timed_loop
-    execution._loop, compiled.run = (timed(f) for f in originals)
+    execution._loop, compiled.run = (timed(f, times) for f in originals)
     compiled._run = False if python_loop else compiled_run
     try:
         result = execution.simulate(system, paths, step, t_end)

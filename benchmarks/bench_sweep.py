@@ -51,6 +51,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from common import load_average, machine
+
 KINDS = ("native", "pythonfmu")
 
 
@@ -59,10 +61,6 @@ def sweep_text(runs, t_end, native):
     w0 = [round(-0.3 + 0.6 * i / max(half - 1, 1), 9) for i in range(half)]
     return (f"[base]\nt_end = {t_end!r}\nnative = {'true' if native else 'false'}\n"
             f"[grid]\nspecies = [\"hawkmoth\", \"hoverfly\"]\nw0 = {json.dumps(w0)}\n")
-
-
-def load_average():
-    return "/".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def _process_cpu():
@@ -278,10 +276,7 @@ def main():
     from hoverfmu.fmus.build import build_all_isolated
 
     started = datetime.now().astimezone()
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
-               "unknown CPU") if os.path.exists("/proc/cpuinfo") else platform.processor()
-    print(f"hoverfmu sweep benchmark, {started:%Y-%m-%d %H:%M %Z}; {cpu}, {os.cpu_count()} logical cores, "
-          f"{platform.system()} {platform.release()}, Python {platform.python_version()}; "
+    print(f"hoverfmu sweep benchmark, {started:%Y-%m-%d %H:%M %Z}; {machine()}, Python {platform.python_version()}; "
           f"load average at start {load_average()}", flush=True)
     with tempfile.TemporaryDirectory() as scratch:
         files, folders = {}, {}

@@ -31,6 +31,8 @@ from datetime import datetime, timezone
 
 import numpy as np
 
+from common import timed
+
 
 def measure(native, repeat):
     from hoverfmu.cosim.hover import paper
@@ -47,13 +49,7 @@ def measure(native, repeat):
     published = tuning._evaluate(case, paths, gains, np.inf)[0]
     loop_times = []
     real_run = compiled.run
-
-    def timed_run(*args):
-        started = time.perf_counter()
-        try:
-            return real_run(*args)
-        finally:
-            loop_times.append(time.perf_counter() - started)
+    timed_run = timed(real_run, loop_times)
 
     rows = {
         "load + all columns (before)": lambda: np.sum((0.1 - simulate(setup.system, paths, 2.5e-4, 10.0).column("z")) ** 2),
