@@ -38,7 +38,7 @@ def test_hawkmoth_es_wdot2_pair_matches_but_hides_an_unstable_mode():
 
 
 def test_design_model_reproduces_the_authors_transfer_function():
-    # reference-notes section 2: z(s)/U(s) = -4360 / (s^2 + 16750 s) at U_trim = 0.004242, Omega * 1.08
+    # docs/conventions.md: z(s)/U(s) = -4360 / (s^2 + 16750 s) at U_trim = 0.004242, Omega * 1.08
     b, a, _ = design_transfer_function("hawkmoth")
     assert b == pytest.approx(4360, rel=1e-3) and a == pytest.approx(16750, rel=1e-3)
 

@@ -22,7 +22,7 @@ def step_metrics(t, z):
     * overshoot: 100 (|max(sign(z_final) z)| - |z_final|) / |z_final| when positive,
       else 0 (also 0 when z holds a NaN, whose maximum is NaN).
 
-    The definitions the paper's tables used (reference-notes section 2).
+    The definitions the paper's tables used (docs/conventions.md).
     """
     y = np.array(z, dtype=float)
     t = np.squeeze(t)

@@ -1,4 +1,4 @@
-"""Numbers published in the paper (``shared/seed/``), kept for comparison and as inputs.
+"""Numbers published in the paper (Elgohary and Eisa), kept for comparison and as inputs.
 
 Species data (Tables I-IV) live in ``fmus/common/species.py``; this module
 holds the published controller gains and results.  Table labels are those of
@@ -46,7 +46,7 @@ ES_VS_GA_PID = {
 }
 
 GA_BOUNDS = ((5e-5, 4e-5, 1e-5), (5e-1, 4e-1, 1e-1))
-"""Lower and upper bounds of (kp, ki, kd) in the authors' GA (reference-notes section 2)."""
+"""Lower and upper bounds of (kp, ki, kd) in the authors' GA (docs/conventions.md)."""
 
 DELAYS_S = (0.0, 0.02, 0.04, 0.047)
 NOISE_VARIANCE_M2 = 1e-4

@@ -125,7 +125,7 @@ def section_species(report):
     report.add("1. Species parameters as used (Tables I-III)", table(
         ("species", "f [Hz] (Table I)", "kd1 / kL / kd2 / kd3 / I_F used", "Table II where different",
          "a, K for J=z^2 (Table III)", "a, K for J=wdot^2"), rows),
-        "Hawkmoth uses the coefficients of the authors' simulation code (reference-notes section 1), "
+        "Hawkmoth uses the coefficients of the authors' simulation code (docs/conventions.md), "
         "which produced the published figures; they differ from Table II by up to 4 % (kd2, kd3, I_F). "
         "Every other value is the paper's table entry; `hoverfmu species` prints the source of each.")
 
@@ -420,7 +420,7 @@ def section_ga_pid(report, runner, tuner, budget):
     minutes = sum(r.wall_time_s for r in results.values()) / 60
     cpu_minutes = sum(r.cpu_s for r in results.values()) / 60
     report.add("6. GA-optimal PID (tab:PID_gains, tab:Hawkmoth_PID_tuning, tab:ES_optimal_PID_disturbance)",
-               f"Optimiser: the paper's bounds and cost (reference-notes section 2), {budget}; each case seed 0, "
+               f"Optimiser: the paper's bounds and cost (docs/conventions.md), {budget}; each case seed 0, "
                f"10 s runs at a {first.settings['step']:g} s step with the {kind} FMUs, {minutes:.1f} min for the "
                f"ten tunings ({cpu_minutes:.1f} min of CPU time in their evaluations on the workers). Cost: the sum "
                "over every communication step of (0.1 - z)^2 [m^2], in our loop for both "
@@ -651,7 +651,7 @@ def section_eigenvalues(report):
     report.add("9. Eigenvalues of the averaged systems (tab:eigenvalues)", table(
         ("species", "case", "lambda_1 paper / ours (diff)", "lambda_2 paper / ours (diff)"), rows),
         "Variation-of-constants averages with sympy Lie brackets, |phi_dot| smoothed with n = 50 "
-        "(reference-notes section 4); the two non-zero eigenvalues of largest magnitude. PID: the averaged "
+        "(docs/conventions.md); the two non-zero eigenvalues of largest magnitude. PID: the averaged "
         "design model (Omega_d = 1.08*2*pi*f as in the authors' gain script; hawkmoth U_trim = 0.004242, "
         "others by shooting) closed with the paper's GA gains through U = kp*e + ki*int(e) + kd*de/dt, the law "
         "that reproduces the simulated PID results. " + _pid_sign_note(values),

@@ -1,4 +1,4 @@
-"""Stability of the averaged systems (paper section IV, reference-notes section 4).
+"""Stability of the averaged systems (paper section IV, docs/conventions.md).
 
 The time-periodic loop x' = Z(x) + Y(x)*Omega*cos(Omega*t) is replaced by its
 variation-of-constants average
@@ -36,7 +36,7 @@ the Jacobian are reported.
   they cannot say whether the loop hovers.  Only the simulation can.
 * Open loop (z, phi, w, phi_dot): Y = (0, 0, 0, sqrt(2 g / kL)) (the trim
   flapping-rate amplitude), linearised at 0.
-* PID (the paper's design path, reference-notes section 2): the average with
+* PID (the paper's design path, docs/conventions.md): the average with
   input U, Y = (0, 0, 0, 1/I_F) and the factor U^2/(4 Omega_d^2), linearised at
   x = 0 and the trim amplitude U_trim, gives z(s)/U(s) = -b/(s^2 + a s); the
   PID U = kp*e + ki*int(e) + kd*de/dt with e = z - z_desired (the law the
@@ -58,7 +58,7 @@ SMOOTHING_N = 50
 ES_POINT_TAU_HAT = 0.1
 DESIGN_OMEGA_FACTOR = 1.08
 HAWKMOTH_CODE_U_TRIM = 0.004242
-"""N*m; the trim amplitude in the authors' PID design script (reference-notes section 2)."""
+"""N*m; the trim amplitude in the authors' PID design script (docs/conventions.md)."""
 
 z, phi, w, phi_dot, tau_hat, U = sp.symbols("z phi w phi_dot tau_hat U", real=True)
 eta, xi = sp.symbols("eta xi", real=True)

@@ -1,7 +1,7 @@
 """PID tuning with a genetic algorithm at the authors' budget, each generation evaluated in batches on Dask.
 
 The paper's authors tuned (kp, ki, kd) with MATLAB's ``ga`` at its defaults
-for three variables (reference-notes section 2): a population of 50, up to
+for three variables (docs/conventions.md): a population of 50, up to
 300 generations, stopping after 50 generations without improvement, bounds
 :data:`hoverfmu.cosim.hover.paper.GA_BOUNDS`, cost = the sum over a 10 s run
 of (0.1 - z)^2, a failed simulation scoring infinity.  Here the same budget,

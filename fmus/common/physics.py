@@ -168,7 +168,7 @@ def integrate_plant(state, t, h, actuation, coefficients, max_substep, g=G, smoo
     return z, phi, w, pd
 
 
-# --- Extremum-seeking controller (paper eq. 4-5, reference-notes section 1) ---
+# --- Extremum-seeking controller (paper eq. 4-5, docs/conventions.md) ---
 #
 # The paper's loop is tau_hat' = K*J*a*Omega*cos(Omega*t).  The classical ES
 # structure (Krstic & Wang 2000; MATLAB's Extremum Seeking Control block) adds,
@@ -252,12 +252,12 @@ def trim_rate_amplitude(kL, g=G):
     """Flapping-rate amplitude sqrt(2 g / kL) whose mean-square lift balances weight, rad/s.
 
     With phi_dot = A*sin(Omega*t), mean(kL*phi_dot^2) = kL*A^2/2 = g.  Used as the
-    ES amplitude ``a`` with K = 0 for the open loop (reference-notes section 3).
+    ES amplitude ``a`` with K = 0 for the open loop (docs/conventions.md).
     """
     return sqrt(2.0 * g / kL)
 
 
-# --- PID on the flapping amplitude (paper section III.C, reference-notes section 2) ---
+# --- PID on the flapping amplitude (paper section III.C, docs/conventions.md) ---
 
 def pid_amplitude(e, integral, e_dot, kp, ki, kd, U0=0.0):
     """Flapping amplitude U = U0 + kp*e + ki*int(e) + kd*de/dt, N*m."""

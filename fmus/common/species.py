@@ -1,6 +1,6 @@
 """Species data: the one table every part of hoverfmu reads.
 
-Sources (paper = the LaTeX source in ``shared/seed/``):
+Sources (paper = Elgohary and Eisa, "Hovering Flight in Flapping Insects and Hummingbirds"):
 
 * ``tab:morphological_parameters`` (Table I): f and the morphology.
 * ``tab:Model parameters`` (Table II): kd1, kL, kd2, kd3, I_F.
@@ -9,8 +9,8 @@ Sources (paper = the LaTeX source in ``shared/seed/``):
 * ``tab:comparison of flapping amplitude values`` (Table IV): flapping
   amplitude observed in nature and the paper's ES value.
 * Hawkmoth only: the coefficients of the authors' published simulation code
-  (MDCL-UC/Hovering-Flapping-with-ES-Feedback-System, reference-notes
-  section 1), which produced the published figures.  They are the default;
+  (MDCL-UC/Hovering-Flapping-with-ES-Feedback-System,
+  docs/conventions.md), which produced the published figures.  They are the default;
   ``coefficient_set="table"`` selects Table II instead.
 """
 
@@ -18,7 +18,7 @@ TABLE_I = "paper Table I (tab:morphological_parameters)"
 TABLE_II = "paper Table II (tab:Model parameters)"
 TABLE_III = "paper Table III (Tab: ESC_model_parameters)"
 TABLE_IV = "paper Table IV (tab:comparison of flapping amplitude values)"
-AUTHORS_CODE = "authors' simulation code (reference-notes section 1)"
+AUTHORS_CODE = "authors' simulation code (docs/conventions.md)"
 
 COEFFICIENT_NAMES = ("kd1", "kL", "kd2", "kd3", "I_F")
 """Model coefficients: kd1 [1/rad], kL [m/rad^2], kd2 [1/rad], kd3 [1/m], I_F [kg m^2]."""
