@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The ten cases of the paper's gain tables (six species at w0 = 0.2, the hawkmoth at five w0), tuned by
+# `hoverfmu tune-pid --native` with the full reproduce's settings (population 50, up to 300 generations,
+# stall 50, seed 0), one after the other on one local cluster of a `dask scheduler` and two `dask worker`
+# processes; prints each case's time and cost, the load average, and the total.  docs/tuning.md has a run.
+# Usage: benchmarks/ten_tunings.sh [OUT_DIR]   (default out/ten_tunings; run from the repository)
+set -euo pipefail
+bin="$(cd "$(dirname "$0")/.." && pwd)/.venv/bin"
+out="$(mkdir -p "${1:-out/ten_tunings}" && cd "${1:-out/ten_tunings}" && pwd)"
+load() { cut -d' ' -f1-3 /proc/loadavg; }
+"$bin/python" -m dask scheduler --scheduler-file "$out/scheduler.json" --port 0 --no-dashboard \
+    > "$out/scheduler.log" 2>&1 &
+pids=($!)
+trap 'kill "${pids[@]}" 2>/dev/null || true' EXIT
+until grep -q address "$out/scheduler.json" 2>/dev/null; do sleep 0.2; done
+address=$("$bin/python" -c "import json, sys; print(json.load(open(sys.argv[1]))['address'])" "$out/scheduler.json")
+for n in 1 2; do
+    "$bin/python" -m dask worker "$address" --nthreads 1 --no-dashboard --name "w$n" > "$out/worker$n.log" 2>&1 &
+    pids+=($!)
+done
+start=$(date +%s)
+echo "ten tunings, $(date -u '+%Y-%m-%d %H:%M') UTC, $(nproc) cores; load average $(load)"
+for case in "hawkmoth 0.2" "cranefly 0.2" "bumblebee 0.2" "dragonfly 0.2" "hoverfly 0.2" "hummingbird 0.2" \
+            "hawkmoth 0.3" "hawkmoth -0.1" "hawkmoth -0.2" "hawkmoth -0.3"; do
+    set -- $case
+    began=$(date +%s)
+    status=0
+    "$bin/hoverfmu" tune-pid --species "$1" --w0 "$2" --native --scheduler "$address" --out "$out/$1_$2" \
+        > "$out/$1_$2.log" 2>&1 || status=$?  # 1: no candidate completed; the log says so
+    echo "$1, w0 = $2: exit $status, $(( $(date +%s) - began )) s, $(grep -o 'cost [0-9.e+-]* m^2 ([0-9]* runs' "$out/$1_$2.log" | head -1 || true)); load average $(load)"
+done
+echo "total $(( $(date +%s) - start )) s; load average at the end $(load)"
