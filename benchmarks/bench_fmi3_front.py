@@ -11,8 +11,6 @@ Usage: python benchmarks/bench_fmi3_front.py [--rounds N]   (default 15)
 """
 
 import argparse
-import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -22,6 +20,8 @@ from datetime import datetime
 from pathlib import Path
 
 from fmpy import read_model_description
+
+from common import load_average, machine
 
 from hoverfmu.fmus.build import build_all_isolated
 from hoverfmu.fmus.compiler import COMMON_FLAGS, find_compiler, fmi_headers, missing_reason
@@ -65,8 +65,7 @@ def main():
         version, loop, seconds = line.split()
         times.setdefault((version, loop), []).append(float(seconds))
     print(f"FMI 3.0 against FMI 2.0 front, native FMUs, {args.rounds} rounds; {datetime.now():%Y-%m-%d %H:%M}, "
-          f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
-          + " ".join(f"{x:.2f}" for x in os.getloadavg()))
+          f"{machine()}, load average {load_average()}")
     for loop, label in (("loop", "plant + ES, 10 s at 2 ms"), ("es", "ES alone")):
         two, three = times[("fmi2", loop)], times[("fmi3", loop)]
         ratios = [b / a for a, b in zip(two, three)]

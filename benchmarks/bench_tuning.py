@@ -22,7 +22,6 @@ Usage: python benchmarks/bench_tuning.py [--repeat N]
 """
 
 import argparse
-import os
 import platform
 import statistics
 import time
@@ -31,7 +30,7 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from common import timed
+from common import load_average, machine, timed
 
 
 def measure(native, repeat):
@@ -79,9 +78,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
-    start_load = os.getloadavg()[0]
-    print(f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} logical cores, Python {platform.python_version()}, load average {start_load:.2f}")
+    print(f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {machine()}, Python {platform.python_version()}, "
+          f"load average {load_average()}")
     results = {kind: measure(kind == "native", args.repeat if kind == "native" else max(3, args.repeat // 2))
                for kind in ("native", "pythonfmu")}
     print("\n| evaluation (10 s, 40000 steps) | native [ms] | per step [us] | pythonfmu [ms] | per step [us] |")
@@ -90,7 +88,7 @@ def main():
         n, p = results["native"][name], results["pythonfmu"][name]
         print(f"| {name} | {1e3 * n:.2f} | {1e6 * n / 40000:.3f} | {1e3 * p:.1f} | {1e6 * p / 40000:.2f} |")
     before, after = (results["native"][k] for k in ("load + all columns (before)", "loaded + z only (after)"))
-    print(f"\nnative: after / before = {after / before:.2f}; load average at the end {os.getloadavg()[0]:.2f}")
+    print(f"\nnative: after / before = {after / before:.2f}; load average at the end {load_average()}")
 
 
 if __name__ == "__main__":
