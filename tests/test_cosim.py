@@ -121,14 +121,8 @@ def test_fmi_3_in_a_scenario_file_and_on_the_command_line(tmp_path, capsys, fmu_
     assert main(["run", "--fmi", "4", "--out", str(out)]) == 2 and not out.exists()
 
 
-@pytest.fixture(scope="session")
-def fmi3_fmu_dir(native3_fmu_dir):
-    """hoverfmu's models as native FMI 3.0 FMUs: the session's build."""
-    return native3_fmu_dir
-
-
 @pytest.mark.parametrize("options", [dict(), dict(controller="pid", t_end=1.0)], ids=["es", "pid"])
-def test_fmi_3_fmus_run_as_the_fmi_2_ones_in_both_loops(fmi3_fmu_dir, native_fmu_dir, options, monkeypatch):
+def test_fmi_3_fmus_run_as_the_fmi_2_ones_in_both_loops(native3_fmu_dir, native_fmu_dir, options, monkeypatch):
     """The FMI 3.0 FMUs run the same C physics as the FMI 2.0 ones: the same trace, in both loops."""
     from hoverfmu.cosim.master import compiled
 
@@ -136,7 +130,7 @@ def test_fmi_3_fmus_run_as_the_fmi_2_ones_in_both_loops(fmi3_fmu_dir, native_fmu
     results = []
     for force_python in (True, False):
         monkeypatch.setattr(compiled, "_run", False if force_python else None)
-        results.append(run(scenario, fmi3_fmu_dir)[0])
+        results.append(run(scenario, native3_fmu_dir)[0])
     python, compiled_ = results
     assert python.status == "ok" and np.array_equal(python.data, compiled_.data)
     fmi2, _ = run(scenario.with_options(fmi=2), native_fmu_dir)
@@ -144,9 +138,9 @@ def test_fmi_3_fmus_run_as_the_fmi_2_ones_in_both_loops(fmi3_fmu_dir, native_fmu
     assert np.max(np.abs(python.column("z") - fmi2.column("z"))) <= 1e-12 * scale
 
 
-def test_an_fmi_3_divergence_is_diverged(fmi3_fmu_dir):
+def test_an_fmi_3_divergence_is_diverged(native3_fmu_dir):
     """hoverfmu's FMI 3.0 FMUs end a non-finite state with fmi3Discard and terminateSimulation."""
     scenario = Scenario(fmi=3, t_end=1.0, params={"plant.kd1": 0.0, "plant.kd2": 0.0, "plant.kd3": 0.0,
                                                   "controller.a": 1e150})
-    result, summary = run(scenario, fmi3_fmu_dir)
+    result, summary = run(scenario, native3_fmu_dir)
     assert summary["status"] == "diverged" and result.failed_at_s is not None
