@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hoverfmu.cosim.hover.scenario import Scenario
-from hoverfmu.cosim.studies.tuning import (OUTCOMES, STALL_TOLERANCE, BatchEvaluator, Budget, GeneticSearch, _PartialCost,
-                                           _State, _Stopped, _generation, _generation_bar, _load_checkpoint, _pool,
-                                           _save_checkpoint, failure_cost)
+from hoverfmu.cosim.studies.tuning import (OUTCOMES, STALL_TOLERANCE, BatchEvaluator, Budget, GeneticSearch, _State,
+                                           _generation, _generation_bar, _load_checkpoint, _save_checkpoint,
+                                           failure_cost, run_cost)
 
 
 @dataclass(frozen=True)
@@ -49,28 +49,11 @@ class ParameterCost:
 
 def _evaluate(case, paths, values, threshold, controller_fmu):
     """(cost, outcome, failed_at, share simulated) of one candidate; as tuning._evaluate, for any parameters."""
-    from dataclasses import replace
-
-    from hoverfmu.cosim.master.execution import simulate, step_count
-    from hoverfmu.cosim.master.slave import FmuCallError
-
     try:
         scenario = case.scenario(values, controller_fmu)
     except ValueError:  # a value a variable table or an FMU's type refuses: a failed simulation
         return failure_cost(case.options["t_end"], case.options["step"], 0.0), "failed", 0.0, 0.0
-    t_end, step = scenario.t_end, scenario.step
-    system = replace(scenario.setup.system, observed={"z": "plant.z"})  # the cost reads z alone
-    watch = _PartialCost(threshold, case.z_target)
-    try:
-        result = simulate(system, paths, step, t_end, pool=_pool(), watch=watch if watch.active else None)
-    except _Stopped:
-        return watch.partial, "stopped", None, watch.done / step_count(t_end, step)
-    except FmuCallError:  # an FMU rejected its set-up
-        return failure_cost(t_end, step, 0.0), "failed", 0.0, 0.0
-    if result.status != "ok":
-        failed_at = min(result.failed_at_s, result.steps * step)  # whole steps, as tuning._evaluate
-        return failure_cost(t_end, step, failed_at), "failed", failed_at, min(failed_at / t_end, 1.0)
-    return float(np.sum((case.z_target - result.column("z")) ** 2)), "completed", None, 1.0
+    return run_cost(scenario.setup.system, paths, scenario.t_end, scenario.step, case.z_target, threshold)
 
 
 def evaluate_parameters(case, candidates, thresholds=None):

@@ -169,28 +169,34 @@ def _pool():
 def _evaluate(case, paths, gains, threshold):
     """(cost, outcome, failed_at, share of the run simulated) of one candidate on the loaded FMUs; stopped once
     the partial cost exceeds ``threshold`` (checked at the loop's progress points; inf: never)."""
-    from hoverfmu.cosim.master.execution import simulate, step_count
-    from hoverfmu.cosim.master.slave import FmuCallError
-
     try:
         setup = pid_scenario(case.species, case.w0, case.t_end, case.step, gains, case.native, case.fmi).setup
     except ValueError:  # a gain the FMU's variable table refuses: a failed simulation
         return failure_cost(case.t_end, case.step, 0.0), "failed", 0.0, 0.0
-    system = replace(setup.system, observed={"z": "plant.z"})  # the cost reads z alone
-    z_desired, n_steps = setup.controller["z_desired"], step_count(case.t_end, case.step)
-    watch = _PartialCost(threshold, z_desired)
+    return run_cost(setup.system, paths, case.t_end, case.step, setup.controller["z_desired"], threshold)
+
+
+def run_cost(system, paths, t_end, step, z_target, threshold):
+    """(cost, outcome, failed_at, share of the run simulated) of a candidate's ``system`` on the loaded FMUs
+    ``paths``: the sum of (z_target - z)^2 over the communication points, or the failure cost; stopped once the
+    partial cost exceeds ``threshold`` (checked at the loop's progress points; inf: never)."""
+    from hoverfmu.cosim.master.execution import simulate, step_count
+    from hoverfmu.cosim.master.slave import FmuCallError
+
+    system = replace(system, observed={"z": "plant.z"})  # the cost reads z alone
+    watch = _PartialCost(threshold, z_target)
     try:
-        result = simulate(system, paths, case.step, case.t_end, pool=_pool(), watch=watch if watch.active else None)
+        result = simulate(system, paths, step, t_end, pool=_pool(), watch=watch if watch.active else None)
     except _Stopped:
-        return watch.partial, "stopped", None, watch.done / n_steps
+        return watch.partial, "stopped", None, watch.done / step_count(t_end, step)
     except FmuCallError:  # an FMU rejected its set-up
-        return failure_cost(case.t_end, case.step, 0.0), "failed", 0.0, 0.0
+        return failure_cost(t_end, step, 0.0), "failed", 0.0, 0.0
     if result.status != "ok":
         # graded by the communication steps completed: an FMI 3.0 FMU reports the time it reached in the failed
         # step (lastSuccessfulTime), an FMI 2.0 one cannot, and the cost must not depend on the FMI version
-        failed_at = min(result.failed_at_s, result.steps * case.step)
-        return failure_cost(case.t_end, case.step, failed_at), "failed", failed_at, min(failed_at / case.t_end, 1.0)
-    return float(np.sum((z_desired - result.column("z")) ** 2)), "completed", None, 1.0
+        failed_at = min(result.failed_at_s, result.steps * step)
+        return failure_cost(t_end, step, failed_at), "failed", failed_at, min(failed_at / t_end, 1.0)
+    return float(np.sum((z_target - result.column("z")) ** 2)), "completed", None, 1.0
 
 
 class _PartialCost:
