@@ -86,6 +86,28 @@ class _Plan(ctypes.Structure):
                 ("last_successful_time", ctypes.c_double), ("element", ctypes.c_size_t)]
 
 
+ADAPTIVE_SETTINGS = ("order", "tolerance", "power", "safety", "fac_min", "fac_max", "smallest", "largest",
+                     "grid_step", "n_points", "landing_slack", "landed_within", "residual_floor", "h")
+"""What :class:`CompiledAdaptiveLoop` takes from the Python side: the constants of the step control, its limits
+and the first step (hoverfmu.cosim.master.execution.AdaptiveLoop)."""
+
+
+class _Adaptive(ctypes.Structure):
+    """compiled_loop.c's Adaptive: the adaptive loop's constants, input extrapolation and state."""
+    _fields_ = [("holds", ctypes.POINTER(_Call)), ("group_sizes", ctypes.POINTER(ctypes.c_size_t)),
+                ("n_groups", ctypes.c_size_t), ("sources", ctypes.POINTER(ctypes.c_size_t)),
+                ("n_sources", ctypes.c_size_t), ("order", ctypes.c_long),
+                *((name, ctypes.c_double) for name in ("tolerance", "power", "safety", "fac_min", "fac_max",
+                                                        "smallest", "largest", "grid_step")),
+                ("n_points", ctypes.c_long),
+                *((name, ctypes.c_double) for name in ("landing_slack", "landed_within", "residual_floor")),
+                *((name, ctypes.c_void_p) for name in ("kept", "magnitude", "mean", "predicted")),
+                *((name, ctypes.c_int) for name in ("started", "n_kept", "has_prediction", "landed")),
+                ("times", ctypes.c_double * 3), ("t", ctypes.c_double), ("h", ctypes.c_double), ("taken", ctypes.c_double),
+                ("point", ctypes.c_long), ("accepted", ctypes.c_long),
+                ("smallest_step", ctypes.c_double), ("largest_step", ctypes.c_double)]
+
+
 _library = None  # the compiled library, once loaded; False when it cannot be
 
 
@@ -135,6 +157,16 @@ def _hv_master_run():
             run.argtypes = [ctypes.POINTER(_Plan)] + [ctypes.c_void_p] * 5
             _run = run
     return _run or None
+
+
+def _hv_master_adaptive():
+    """hv_master_adaptive, or None when the Python loop must run (as :func:`_hv_master_run`)."""
+    if _hv_master_run() is None:
+        return None
+    run = _loaded().hv_master_adaptive
+    run.restype = ctypes.c_int
+    run.argtypes = [ctypes.POINTER(_Plan), ctypes.POINTER(_Adaptive)] + [ctypes.c_void_p] * 4
+    return run
 
 
 LOG_FUNCTION = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
@@ -254,3 +286,70 @@ def run(loop, observer, step, n_steps, progress, call_error, recovery):
     except call_error as error:
         return stopped_by(error, K, step, False)
     raise RuntimeError(f"the compiled loop stopped with code {code} and status {status.value}")  # a bug of ours
+
+
+class CompiledAdaptiveLoop(CompiledLoop):
+    """The plan of an adaptive run (the extrapolation estimate) for :func:`run_adaptive`: the fixed loop's calls
+    on the recorded grid of ``grid_step`` s, the sets of the extrapolated inputs' means (``holds``: [(prepared
+    set, its number of sources)]), the row indices of their ``sources`` and ``settings``, the Adaptive
+    structure's constants and first step (hoverfmu.cosim.master.execution.AdaptiveLoop)."""
+
+    def __init__(self, run, algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings):
+        super().__init__(run, algorithm, grid_step, n_points, every, progress)
+        self.plan.save_states = 0  # the extrapolation estimate repeats no step
+        self.slaves, self.holds = slaves, [set_means for set_means, _ in holds]
+        calls = [_call(set_means.plan, None)[0] for set_means, _ in holds]
+        self.hold_calls = (_Call * max(len(calls), 1))(*calls)
+        self.group_sizes = (ctypes.c_size_t * max(len(holds), 1))(*(n for _, n in holds))
+        self.sources = (ctypes.c_size_t * max(len(sources), 1))(*sources)
+        n = max(len(sources), 1)
+        self.work = [np.zeros(3 * n), np.zeros(n), np.zeros(n), np.zeros(n)]  # kept, magnitude, mean, predicted
+        kept, magnitude, mean, predicted = (array.ctypes.data for array in self.work)
+        self.state = _Adaptive(holds=self.hold_calls, group_sizes=self.group_sizes, n_groups=len(holds),
+                               sources=self.sources, n_sources=len(sources), kept=kept, magnitude=magnitude,
+                               mean=mean, predicted=predicted, smallest_step=float("inf"),
+                               **{name: settings[name] for name in ADAPTIVE_SETTINGS})
+
+    def raise_failure(self, code, which, status):
+        """Raise what the call the loop stopped at (``code``, ``which``, ``status``) means, as the Python loop
+        raises it: an FmuCallError, or (a step) a StepInterrupted."""
+        p, state = self.plan, self.state
+        if code == Stop.VALUE_REJECTED:
+            self.exchange[which].reject(p.element)
+        elif code == Stop.EXCHANGE_FAILED:
+            (self.exchange + self.holds)[which].fail(status)
+        elif code == Stop.STEP_FAILED:
+            calls = self.slaves[which].calls
+            if calls.version == 2:
+                calls.step_failed(status, state.t, state.taken)
+            else:
+                calls.step_failed(status, bool(p.terminate), bool(p.early_return), bool(p.event_handling_needed),
+                                  p.last_successful_time, state.t, state.taken)
+        raise RuntimeError(f"the compiled loop stopped with code {code} and status {status}")  # a bug of ours
+
+
+def adaptive_plan(algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings):
+    """A :class:`CompiledAdaptiveLoop`, or None when the Python loop must run it (as :func:`plan`; ``holds``
+    without a plan: an array)."""
+    if not algorithm.prepared_calls() or not all(hasattr(set_means, "plan") for set_means, _ in holds):
+        return None
+    run = _hv_master_adaptive()
+    return None if run is None else CompiledAdaptiveLoop(run, algorithm, slaves, grid_step, n_points, every,
+                                                         progress, holds, sources, settings)
+
+
+def run_adaptive(loop, observer, progress):
+    """Run ``loop`` (:class:`CompiledAdaptiveLoop`) to its end, ``progress(point)`` at its progress points; the
+    rows go to ``observer``.  Returns (code, which, status): how it stopped (:class:`Stop`); where it got to is
+    in ``loop.state``."""
+    recorded, pending_k, which, status = ctypes.c_size_t(0), ctypes.c_long(-1), ctypes.c_size_t(0), ctypes.c_int(0)
+    arguments = [ctypes.byref(x) for x in (recorded, pending_k, which, status)]
+    observer.follow(lambda start: loop.records[start:recorded.value])
+    while True:
+        code = loop._run(ctypes.byref(loop.plan), ctypes.byref(loop.state), *arguments)
+        if code != Stop.PROGRESS:
+            break
+        progress(loop.state.point)
+    pending = (pending_k.value, loop.pending.tobytes()) if pending_k.value >= 0 else None
+    observer.add_rows(loop.records[:recorded.value].tobytes(), pending)
+    return Stop(code), which.value, status.value

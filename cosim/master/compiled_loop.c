@@ -237,6 +237,68 @@ HV_EXPORT void hv_fmi2_log(void *environment, const char *instance, int status, 
         target->log(NULL, status, category, message);
 }
 
+/* The exchange of a point: 0, or EXCHANGE_FAILED / VALUE_REJECTED with *which and *status (or p->element). */
+static int exchange_all(Plan *p, size_t *which, int *status)
+{
+    size_t i;
+
+    for (i = 0; i < p->n_calls; i++) {
+        int s = exchange(&p->calls[i]);
+        if (s != 0) {
+            *which = i;
+            if (s < 0) {
+                p->element = (size_t)(-1 - s);
+                return VALUE_REJECTED;
+            }
+            *status = s >= 1000 ? s - 1000 : s;
+            return EXCHANGE_FAILED;
+        }
+    }
+    return 0;
+}
+
+/* The row recorded as point K: every p->every-th into records, else held as pending (decimation). */
+static void observe(Plan *p, long K, size_t *n_recorded, long *pending_k)
+{
+    if (K % p->every == 0) {
+        memcpy(p->records + *n_recorded * p->width, p->row, p->width * sizeof(double));
+        (*n_recorded)++;
+        *pending_k = -1;
+    } else {
+        memcpy(p->pending, p->row, p->width * sizeof(double));
+        *pending_k = K;
+    }
+}
+
+/* 0, or BOUND with *which the first bounded value beyond its bound (also NaN). */
+static int check_bounds(const Plan *p, size_t *which)
+{
+    size_t i;
+
+    for (i = 0; i < p->n_bounds; i++)
+        if (!(fabs(p->row[p->bounds[i].index]) <= p->bounds[i].bound)) {
+            *which = i;
+            return BOUND;
+        }
+    return 0;
+}
+
+/* Every FMU's step from t over h: 0, or STEP_FAILED with *which and *status. */
+static int step_all(Plan *p, double t, double h, size_t *which, int *status)
+{
+    size_t i;
+
+    for (i = 0; i < p->n_fmus; i++) {
+        int s = step(&p->steps[i], t, h, p);
+        if (s != 0) {
+            *which = i;
+            *status = s >= 1000 ? s - 1000 : s;
+            return STEP_FAILED;
+        }
+    }
+    return 0;
+}
+
 /* Run from point *k on.  *n_recorded rows are in records, *pending_k is the
    point held in pending (-1: none); *which and *status name a failure. */
 HV_EXPORT int hv_master_run(Plan *p, long *k, size_t *n_recorded, long *pending_k, size_t *which, int *status)
@@ -246,62 +308,258 @@ HV_EXPORT int hv_master_run(Plan *p, long *k, size_t *n_recorded, long *pending_
     for (;;) {
         double t = (double)K * p->h;
         size_t i;
+        int s;
 
-        for (i = 0; i < p->n_calls; i++) {
-            int s = exchange(&p->calls[i]);
-            if (s != 0) {
-                *k = K;
-                *which = i;
-                if (s < 0) {
-                    p->element = (size_t)(-1 - s);
-                    return VALUE_REJECTED;
-                }
-                *status = s >= 1000 ? s - 1000 : s;
-                return EXCHANGE_FAILED;
-            }
-        }
-        if (K % p->every == 0) {
-            memcpy(p->records + *n_recorded * p->width, p->row, p->width * sizeof(double));
-            (*n_recorded)++;
-            *pending_k = -1;
-        } else {
-            memcpy(p->pending, p->row, p->width * sizeof(double));
-            *pending_k = K;
-        }
-        for (i = 0; i < p->n_bounds; i++)
-            if (!(fabs(p->row[p->bounds[i].index]) <= p->bounds[i].bound)) { /* also NaN */
-                *k = K;
-                *which = i;
-                return BOUND;
-            }
-        if (K == p->n_steps) {
-            *k = K;
+        *k = K;
+        if ((s = exchange_all(p, which, status)) != 0)
+            return s;
+        observe(p, K, n_recorded, pending_k);
+        if ((s = check_bounds(p, which)) != 0)
+            return s;
+        if (K == p->n_steps)
             return DONE;
-        }
         if (p->save_states)
             for (i = 0; i < p->n_fmus; i++) {
                 const Step *st = &p->steps[i];
-                int s = ((GetState)st->get_state)(st->component, st->state);
+                s = ((GetState)st->get_state)(st->component, st->state);
                 if (s > FMI_WARNING || *st->logged_errors) {
-                    *k = K;
                     *which = i;
                     *status = s;
                     return SAVE_FAILED;
                 }
             }
-        for (i = 0; i < p->n_fmus; i++) {
-            int s = step(&p->steps[i], t, p->h, p);
-            if (s != 0) {
-                *k = K;
-                *which = i;
-                *status = s >= 1000 ? s - 1000 : s;
-                return STEP_FAILED;
-            }
-        }
+        if ((s = step_all(p, t, p->h, which, status)) != 0)
+            return s;
         K++;
         if (p->progress_every > 0 && K % p->progress_every == 0) {
             *k = K;
             return PROGRESS;
         }
     }
+}
+
+/*
+ * The adaptive loop (hoverfmu.cosim.master.execution.AdaptiveLoop, the extrapolation estimate) in C: the same
+ * floating-point operations in the same order as the Python code (hoverfmu.cosim.master.step_control:
+ * landing_step, InputExtrapolation, StepControl.next_step), so the two give the same bits.  Its constants come
+ * from Python in the Adaptive structure; its state stays there between the calls (a return for progress).
+ */
+typedef struct {
+    const Call *holds;         /* one set per extrapolated group: its means, written to the call's row first */
+    const size_t *group_sizes; /* the sources of each group */
+    size_t n_groups;
+    const size_t *sources;     /* the row index of each extrapolated source, group after group */
+    size_t n_sources;
+    long order;                /* 1 or 2 */
+    double tolerance, power, safety, fac_min, fac_max;
+    double smallest, largest;  /* the step's bounds, s */
+    double grid_step;
+    long n_points;
+    double landing_slack, landed_within, residual_floor; /* 1 - 1e-12, 1e-9, 1e-12 */
+    double *kept;              /* the sources at the kept points, oldest first: (order + 1) rows of n_sources */
+    double *magnitude;         /* each source's largest magnitude so far */
+    double *mean, *predicted;  /* n_sources each */
+    /* the loop's state */
+    int started, n_kept, has_prediction, landed;
+    double times[3];
+    double t, h, taken;        /* where the loop is, the next step's length, the step being taken */
+    long point;
+    long accepted;
+    double smallest_step, largest_step;
+} Adaptive;
+
+/* Python's max(a, b) and min(a, b) of floats: the first argument unless the second compares beyond it. */
+static double py_max(double a, double b) { return b > a ? b : a; }
+static double py_min(double a, double b) { return b < a ? b : a; }
+
+/* step_control.landing_step */
+static double landing_step(const Adaptive *a, double h, double t, double next_point)
+{
+    double remaining = next_point - t, n = ceil(remaining / h * a->landing_slack);
+
+    return remaining / (n < 1 ? 1.0 : n);
+}
+
+/* InputExtrapolation.record: keep the sources' values at the point t. */
+static void record_sources(Adaptive *a, const double *row, double t)
+{
+    size_t i, n = a->n_sources;
+    double *values;
+
+    if (a->n_kept == a->order + 1) { /* the oldest point goes */
+        memmove(a->kept, a->kept + n, (size_t)a->order * n * sizeof(double));
+        memmove(a->times, a->times + 1, (size_t)a->order * sizeof(double));
+        a->n_kept--;
+    }
+    values = a->kept + (size_t)a->n_kept * n;
+    for (i = 0; i < n; i++) {
+        values[i] = row[a->sources[i]];
+        a->magnitude[i] = py_max(a->magnitude[i], fabs(values[i]));
+    }
+    a->times[a->n_kept++] = t;
+}
+
+/* InputExtrapolation._mean_and_end: each source's polynomial's mean over [t, t + h] and its value at t + h. */
+static void mean_and_end(Adaptive *a, double h)
+{
+    size_t i, n = a->n_sources;
+    const double *u = a->kept + (size_t)(a->n_kept - 1) * n, *y, *w;
+    double c, b, d, dd, m1, m2, e2, t0;
+
+    if (a->n_kept < 2) {
+        memcpy(a->mean, u, n * sizeof(double));
+        memcpy(a->predicted, u, n * sizeof(double));
+        return;
+    }
+    c = a->times[a->n_kept - 1];
+    b = a->times[a->n_kept - 2];
+    y = u - n;
+    if (a->n_kept < 3) {
+        for (i = 0; i < n; i++) {
+            d = (u[i] - y[i]) / (c - b);
+            a->mean[i] = u[i] + d * (h / 2);
+            a->predicted[i] = u[i] + d * h;
+        }
+        return;
+    }
+    t0 = a->times[a->n_kept - 3];
+    w = y - n;
+    m1 = h / 2;
+    m2 = h * h / 3 + (c - b) * h / 2;
+    e2 = h * (h + c - b);
+    for (i = 0; i < n; i++) {
+        d = (u[i] - y[i]) / (c - b);
+        dd = (d - (y[i] - w[i]) / (b - t0)) / (c - t0);
+        a->mean[i] = u[i] + d * m1 + dd * m2;
+        a->predicted[i] = u[i] + d * h + dd * e2;
+    }
+}
+
+/* InputExtrapolation.hold: set every extrapolated input to its mean over the step of h.  0, or
+   EXCHANGE_FAILED with *which the set (counted after the exchange's calls). */
+static int hold(const Plan *p, Adaptive *a, double h, size_t *which, int *status)
+{
+    size_t g, j, start = 0;
+
+    if (a->n_groups == 0) {
+        a->has_prediction = 0;
+        return 0;
+    }
+    mean_and_end(a, h);
+    a->has_prediction = 1;
+    for (g = 0; g < a->n_groups; g++) {
+        const Call *c = &a->holds[g];
+        int s;
+        for (j = 0; j < a->group_sizes[g]; j++)
+            c->row[j] = a->mean[start + j];
+        start += a->group_sizes[g];
+        s = exchange(c);
+        if (s != 0) {
+            *which = p->n_calls + g;
+            *status = s >= 1000 ? s - 1000 : s;
+            return EXCHANGE_FAILED;
+        }
+    }
+    return 0;
+}
+
+/* InputExtrapolation.residual */
+static double residual(const Adaptive *a, const double *row)
+{
+    size_t i;
+    double worst = 0.0;
+
+    if (!a->has_prediction || a->n_sources == 0)
+        return 0.0;
+    for (i = 0; i < a->n_sources; i++) {
+        double x = row[a->sources[i]];
+        double scale = py_max(py_max(a->magnitude[i], fabs(x)), a->residual_floor);
+        double r = fabs(x - a->predicted[i]) / scale;
+        worst = i == 0 ? r : py_max(worst, r);
+    }
+    return worst;
+}
+
+/* StepControl.next_step */
+static double next_step(const Adaptive *a, double h, double error)
+{
+    double factor;
+
+    if (error <= 0 || !isfinite(error))
+        factor = error <= 0 ? a->fac_max : a->fac_min;
+    else
+        factor = py_min(a->fac_max, py_max(a->fac_min, a->safety * pow(error, -1.0 / a->power)));
+    return h * factor;
+}
+
+/* AdaptiveLoop._at_point: record the row when on the grid, check the bounds. */
+static int at_point(Plan *p, Adaptive *a, int on_grid, size_t *n_recorded, long *pending_k, size_t *which)
+{
+    a->landed = on_grid;
+    if (on_grid)
+        observe(p, a->point, n_recorded, pending_k);
+    return check_bounds(p, which);
+}
+
+/* AdaptiveLoop._extrapolate: one step of h with the inputs' extrapolated means, then the exchange; the next
+   step's proposal from the prediction's residual in *proposal.  0 or why it stopped. */
+static int extrapolated_step(Plan *p, Adaptive *a, double h, double *proposal, size_t *which, int *status)
+{
+    int s, predicting = a->n_kept > 1;
+    double error = 0.0;
+
+    a->taken = h;
+    if ((s = hold(p, a, h, which, status)) != 0)
+        return s;
+    if ((s = step_all(p, a->t, h, which, status)) != 0)
+        return s;
+    a->t += h;
+    if ((s = exchange_all(p, which, status)) != 0)
+        return s;
+    if (predicting)
+        error = residual(a, p->row) / a->tolerance;
+    record_sources(a, p->row, a->t);
+    a->accepted++;
+    a->smallest_step = py_min(a->smallest_step, h);
+    a->largest_step = py_max(a->largest_step, h);
+    *proposal = predicting ? next_step(a, h, error) : h;
+    return 0;
+}
+
+/* Run the adaptive loop on from where it stopped (a->started 0: from t = 0).  *n_recorded, *pending_k, *which
+   and *status as hv_master_run's; where it is (t, point, step h, statistics) in a. */
+HV_EXPORT int hv_master_adaptive(Plan *p, Adaptive *a, size_t *n_recorded, long *pending_k, size_t *which,
+                                 int *status)
+{
+    int s;
+
+    if (!a->started) {
+        a->started = 1;
+        if ((s = exchange_all(p, which, status)) != 0)
+            return s;
+        record_sources(a, p->row, 0.0);
+        if ((s = at_point(p, a, 1, n_recorded, pending_k, which)) != 0)
+            return s;
+    }
+    while (a->point < a->n_points) {
+        double next_point = (double)(a->point + 1) * a->grid_step, proposal = 0.0;
+        double taken = landing_step(a, a->h, a->t, next_point);
+        int landed;
+
+        if ((s = extrapolated_step(p, a, taken, &proposal, which, status)) != 0)
+            return s;
+        if (taken < a->h * a->landing_slack && proposal > taken) /* shortened to land on the grid: keep h */
+            proposal = py_max(proposal, a->h);
+        a->h = py_min(py_max(proposal, a->smallest), a->largest);
+        landed = fabs(a->t - next_point) <= a->landed_within * a->grid_step;
+        if (landed) {
+            a->t = next_point;
+            a->point++;
+        }
+        if ((s = at_point(p, a, landed, n_recorded, pending_k, which)) != 0)
+            return s;
+        if (landed && p->progress_every > 0 && a->point % p->progress_every == 0)
+            return PROGRESS;
+    }
+    return DONE;
 }

@@ -15,7 +15,13 @@ from hoverfmu.cosim.master.observers import TimeSeriesObserver
 from hoverfmu.cosim.master.outcome import RunResult, bound_left, stopped_by
 from hoverfmu.cosim.master.slave import FmuCallError
 from hoverfmu.cosim.master.step_control import (
+    FAC_MAX,
+    FAC_MIN,
     FLOATS,
+    LANDING_SLACK,
+    ON_GRID,
+    RESIDUAL_FLOOR,
+    SAFETY,
     InputExtrapolation,
     StepControl,
     StepStatistics,
@@ -284,7 +290,7 @@ class AdaptiveLoop:
         self.algorithm, self.control, self.observer, self.progress = algorithm, control, observer, progress
         self.grid_step, self.n_points, self.t_end = grid_step, n_points, t_end
         self.doubling = control.estimate == "doubling"
-        ordered = [slaves[name] for name in algorithm.order]
+        self.ordered = ordered = [slaves[name] for name in algorithm.order]
         self.steppers = [_variable_stepper(slave, self.doubling) for slave in ordered]
         self.savers = [slave.prepared_save_state() for slave in ordered] if self.doubling else []
         self.restorers = [slave.restore_state for slave in ordered] if self.doubling else []
@@ -300,10 +306,50 @@ class AdaptiveLoop:
         self.t, self.point = 0.0, 0
 
     def run(self):
-        """The outcome tuple of the run, as the fixed-step loop's."""
+        """The outcome tuple of the run, as the fixed-step loop's: in C where it can (hoverfmu.cosim.master.compiled:
+        the extrapolation estimate, the fixed loop's conditions), else in Python; the same bits either way."""
+        loop = self._compiled()
+        return self._run_python() if loop is None else self._run_compiled(loop)
+
+    def _compiled(self):
+        if self.doubling:
+            return None
+        smallest, largest, h = self.control.limits(self.grid_step, self.t_end)
+        settings = dict(order=self.control.order, tolerance=self.control.tolerance, power=self.control.power,
+                        safety=SAFETY, fac_min=FAC_MIN, fac_max=FAC_MAX, smallest=smallest, largest=largest,
+                        grid_step=self.grid_step, n_points=self.n_points, landing_slack=LANDING_SLACK,
+                        landed_within=ON_GRID, residual_floor=RESIDUAL_FLOOR, h=h)
+        holds = [(group.set_means, len(group.sources)) for group in self.inputs.groups]
+        return compiled.adaptive_plan(self.algorithm, self.ordered, self.grid_step, self.n_points,
+                                      self.observer.every, self.progress, holds, self.inputs.indices, settings)
+
+    def _run_compiled(self, loop):
+        code, which, status = compiled.run_adaptive(loop, self.observer, self.progress)
+        state, statistics = loop.state, self.statistics
+        self.t, self.point = state.t, state.point
+        statistics.accepted, statistics.smallest, statistics.largest = (state.accepted, state.smallest_step,
+                                                                        state.largest_step)
+        if code == compiled.Stop.BOUND:
+            column = loop.bound_columns[which]
+            # a progress point first when it landed on one, as the Python loop (none at t = 0)
+            if state.landed and self.point > 0 and self.progress is not None \
+                    and self.point % compiled.PROGRESS_EVERY == 0:
+                self.progress(self.point)
+            return self._bound_left(column)
+        if code == compiled.Stop.DONE:
+            return self._done()
+        try:
+            loop.raise_failure(code, which, status)
+        except StepInterrupted as interruption:
+            if interruption.terminate:
+                return self._ended(Terminated(interruption.slave.name, interruption.reached, str(interruption)))
+            return self._ended(interruption)
+        except FmuCallError as error:
+            return self._ended(error)
+
+    def _run_python(self):
         algorithm = self.algorithm
         smallest, largest, h = self.control.limits(self.grid_step, self.t_end)
-        stepping = False
         try:
             algorithm.exchange()
             self.inputs.record(0.0)
@@ -312,33 +358,35 @@ class AdaptiveLoop:
             while outcome is None and self.point < self.n_points:
                 next_point = (self.point + 1) * self.grid_step
                 taken = landing_step(h, self.t, next_point)
-                stepping = True
                 proposal = self._double(taken, smallest) if self.doubling else self._extrapolate(taken)
-                stepping = False
-                if taken < h * (1 - 1e-12) and proposal > taken:  # shortened to land on the grid: keep h
+                if taken < h * LANDING_SLACK and proposal > taken:  # shortened to land on the grid: keep h
                     proposal = max(proposal, h)
                 h = min(max(proposal, smallest), largest)
-                landed = abs(self.t - next_point) <= 1e-9 * self.grid_step
+                landed = abs(self.t - next_point) <= ON_GRID * self.grid_step
                 if landed:
                     self.t, self.point = next_point, self.point + 1
                 outcome = self._at_point(observe=landed)
-                if landed and self.progress is not None and self.point % 1000 == 0:
+                if landed and self.progress is not None and self.point % compiled.PROGRESS_EVERY == 0:
                     self.progress(self.point)
-        except Terminated as stop:
-            return ended_by(stop, algorithm.read_outputs, self.observer, self.point, self.grid_step)
-        except StepInterrupted as interruption:
-            error = interruption.failure("the adaptive master completes no interrupted step (a Discard, an early "
-                                         "return, Event Mode): run it at a fixed step")
-            return self._stopped(error, True)
-        except FmuCallError as error:
-            return self._stopped(error, stepping)
-        if outcome is not None:
-            return outcome
+        except (Terminated, StepInterrupted, FmuCallError) as exception:
+            return self._ended(exception)
+        return outcome if outcome is not None else self._done()
+
+    def _done(self):
         if self.progress is not None:
             self.progress(self.n_points)
         return "ok", "", self.point, None, None
 
-    def _stopped(self, error, stepping):
+    def _ended(self, exception):
+        """The outcome of a run that an FMU ended (Terminated), interrupted or failed at self.t."""
+        if isinstance(exception, Terminated):
+            return ended_by(exception, self.algorithm.read_outputs, self.observer, self.point, self.grid_step)
+        if isinstance(exception, StepInterrupted):
+            exception = exception.failure("the adaptive master completes no interrupted step (a Discard, an early "
+                                          "return, Event Mode): run it at a fixed step")
+        return self._stopped(exception)
+
+    def _stopped(self, error):
         failed_at = error.at if error.at is not None else self.t
         status = "diverged" if error.diverged else "failed"
         return status, f"{error} (step from t = {self.t:.6g} s)", self.point, failed_at, error.instance
@@ -348,13 +396,13 @@ class AdaptiveLoop:
         if observe:
             self.observer.observe(self.point)
         bounded = self.algorithm.out_of_bounds()
-        if bounded:
-            algorithm = self.algorithm
-            value = algorithm.value(bounded)
-            component = algorithm.column_components[algorithm.columns.index(bounded)]
-            return ("diverged", f"{bounded} = {value:.6g} left its bound at t = {self.t:.6g} s", self.point, self.t,
-                    component)
-        return None
+        return None if not bounded else self._bound_left(bounded)
+
+    def _bound_left(self, column):
+        algorithm = self.algorithm
+        value = algorithm.value(column)
+        component = algorithm.column_components[algorithm.columns.index(column)]
+        return "diverged", f"{column} = {value:.6g} left its bound at t = {self.t:.6g} s", self.point, self.t, component
 
     def _step_all(self, t, h):
         for step in self.steppers:

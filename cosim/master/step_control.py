@@ -31,6 +31,12 @@ ESTIMATES = ("extrapolation", "doubling")
 SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 2.0
 """The step formula's safety factor and the bounds of the factor a step may change by (Hairer, Norsett and
 Wanner, Solving Ordinary Differential Equations I, section II.4)."""
+LANDING_SLACK = 1 - 1e-12
+"""A step within this factor of the step asked for counts as that step (landing on the grid, keeping h)."""
+ON_GRID = 1e-9
+"""A time within this fraction of the grid's step of a grid point is on it."""
+RESIDUAL_FLOOR = 1e-12
+"""The smallest magnitude the extrapolation's residual is relative to (a source that stays at 0)."""
 FLOATS = ("Float64", "Float32")
 
 
@@ -107,7 +113,7 @@ class StepControl:
 def landing_step(h, t, next_point):
     """A step of at most ``h`` from ``t`` that lands on ``next_point`` in equal steps (none left a sliver)."""
     remaining = next_point - t
-    return remaining / max(1, ceil(remaining / h * (1 - 1e-12)))
+    return remaining / max(1, ceil(remaining / h * LANDING_SLACK))
 
 
 class StepStatistics:
@@ -223,7 +229,7 @@ class InputExtrapolation:
             group.set_means()
             start += n
 
-    def residual(self, floor=1e-12):
+    def residual(self, floor=RESIDUAL_FLOOR):
         """max |actual - predicted| / max|source| over the connections, at the point after :meth:`hold`'s step."""
         if self._predicted is None or not self.indices:
             return 0.0
