@@ -111,3 +111,85 @@ def test_a_watch_sees_every_recorded_row_once_and_can_stop_the_run(fmu_dirs, loo
         raise Enough
     with pytest.raises(Enough):
         simulate(scenario.setup.system, paths, scenario.step, scenario.t_end, watch=stop)
+
+
+ADAPTIVE_CASES = {
+    "tau, order 1": dict(scenario=dict(wiring="tau", t_end=0.5), tolerance=1e-3, order=1),
+    # 1000 grid points: a progress point inside the run; decimated rows and a pending last one
+    "order 2, decimated": dict(scenario=dict(wiring="tau", t_end=0.5, step=5e-4, record_every=3), tolerance=1e-5,
+                               order=2),
+    "bound left": dict(scenario=dict(t_end=2.0, **CASES["bound left"]), tolerance=1e-3, order=1),
+    "non-finite state": dict(scenario=dict(t_end=2.0, **CASES["non-finite state"]), tolerance=1e-3, order=2),
+}
+
+
+def both_adaptive_loops(system, paths, grid, t_end, control, every, monkeypatch):
+    """(Python AdaptiveLoop's, compiled one's) (result, progress points); fails unless the second ran in C."""
+    outcomes, ran = [], []
+    original = compiled.run_adaptive
+    monkeypatch.setattr(compiled, "run_adaptive", lambda *args: ran.append(1) or original(*args))
+    for force_python in (True, False):
+        monkeypatch.setattr(compiled, "_run", False if force_python else None)
+        progress = []
+        result = simulate(system, paths, grid, t_end, every, progress.append, control=control)
+        outcomes.append((result, progress))
+    assert ran == [1], "the adaptive loop did not run in C"
+    return outcomes
+
+
+def assert_same_adaptive_run(python, compiled_):
+    assert_identical(python, compiled_)
+    (a, _), (b, _) = python, compiled_
+    assert (a.component, a.terminated_at_s, a.step_control) == (b.component, b.terminated_at_s, b.step_control)
+
+
+@pytest.mark.parametrize("case", ADAPTIVE_CASES)
+def test_the_compiled_adaptive_loop_gives_the_python_loops_run(native_fmu_dir, case, monkeypatch):
+    """The extrapolation estimate in C (compiled_loop.c, hv_master_adaptive): the same trace, step statistics,
+    outcome and progress points, bit for bit, as hoverfmu.cosim.master.execution.AdaptiveLoop in Python."""
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.master.step_control import StepControl
+
+    spec = ADAPTIVE_CASES[case]
+    scenario = Scenario(native=True, **spec["scenario"])
+    paths = fmu_paths(native_fmu_dir, scenario.setup.models, scenario.kind)
+    control = StepControl(spec["tolerance"], order=spec["order"], held=("controller",))  # as hover.api.run
+    python, compiled_ = both_adaptive_loops(scenario.setup.system, paths, scenario.step, scenario.t_end, control,
+                                            scenario.record_every, monkeypatch)
+    assert_same_adaptive_run(python, compiled_)
+    result = python[0]
+    if case in ("bound left", "non-finite state"):
+        assert result.status == "diverged" and result.failed_at_s is not None
+    else:  # adaptive steps are no longer than the grid's
+        assert result.status == "ok" and result.step_control["communication_steps"] > scenario.t_end / scenario.step
+    if case == "order 2, decimated":
+        assert python[1] == [1000, 1000]
+
+
+@pytest.fixture(scope="module")
+def third_party_fmus(tmp_path_factory):
+    import third_party
+
+    why = third_party.missing_compiler()
+    if why:
+        pytest.skip(why)
+    out = tmp_path_factory.mktemp("third_party_adaptive")
+    return {name: third_party.build_c_fmu(name, out) for name in ("NoStep2", "Oscillator", "Clocked3")}
+
+
+@pytest.mark.parametrize("case, status", [("terminated", "terminated"), ("discarded", "failed"),
+                                          ("event mode, FMI 3.0", "failed")])
+def test_the_compiled_adaptive_loop_ends_as_the_python_loop_does(third_party_fmus, case, status, monkeypatch):
+    """An FMU that asks to end (NoStep2's fmi2Terminated), discards a step (NoStep2's max_step) or needs Event
+    Mode (Clocked3, FMI 3.0) ends both loops alike: the C loop returns a code, Python makes the same outcome."""
+    from hoverfmu.cosim.master.step_control import StepControl
+    from hoverfmu.cosim.master.system import Component, Connection, SystemDescription
+
+    parameters = {"terminated": {"terminate_at": 0.237}, "discarded": {"max_step": 0.004}}.get(case, {})
+    source = Component("source", "Clocked3" if "3.0" in case else "NoStep2", parameters)
+    system = SystemDescription(components=(source, Component("mass", "Oscillator")),
+                               connections=(Connection(f"source.{'x' if '3.0' in case else 'y'}", "mass.F"),),
+                               observed={"x": "mass.x", "source": "source.x" if "3.0" in case else "source.y"})
+    python, compiled_ = both_adaptive_loops(system, third_party_fmus, 0.01, 1.0, StepControl(1e-4), 1, monkeypatch)
+    assert_same_adaptive_run(python, compiled_)
+    assert python[0].status == status, python[0].message
