@@ -85,16 +85,22 @@ def test_bad_tolerance_exits_2_with_one_line_and_writes_nothing(native_fmu_dir, 
 
 
 def test_doubling_on_an_fmu_without_state_is_refused_before_it_runs(tmp_path):
-    """tests/third_party's Oscillator declares no canGetAndSetFMUstate: the doubling estimate cannot run on it."""
+    """tests/third_party's Oscillator gets and sets its state: the doubling estimate runs on it; a copy whose
+    model description declares no canGetAndSetFMUstate is refused before it runs (the extrapolation runs)."""
     import third_party
 
     why = third_party.missing_compiler()
     if why:
         pytest.skip(why)
-    paths = {"Oscillator": third_party.build_c_fmu("Oscillator", tmp_path)}
+    oscillator = third_party.build_c_fmu("Oscillator", tmp_path)
+    stateless = third_party.with_description(oscillator, tmp_path / "Stateless.fmu", lambda text: text.replace(
+        'canGetAndSetFMUstate="true"', ""))
     system = SystemDescription(components=(Component("a", "Oscillator"), Component("b", "Oscillator")),
                                connections=(Connection("a.x", "b.F"), Connection("b.x", "a.F")),
                                observed={"x": "a.x"})
+    doubled = simulate(system, {"Oscillator": oscillator}, 0.01, 0.2, control=StepControl(1e-4, "doubling"))
+    assert doubled.status == "ok" and doubled.step_control["communication_steps"] > 20
+    paths = {"Oscillator": stateless}
     with pytest.raises(ToleranceError, match="a cannot get and set its FMU state"):
         simulate(system, paths, 0.01, 0.1, control=StepControl(1e-4, "doubling"))
     result = simulate(system, paths, 0.01, 1.0, control=StepControl(1e-4))  # the extrapolation estimate runs
