@@ -1,20 +1,23 @@
 """A tolerance instead of a step: the adaptive communication step against the fixed one.
 
 1. The insect loop (hawkmoth ES, J = z^2, w0 = 0.2 m/s) with the ``tau`` wiring, whose held tau makes the
-   fixed step first order: the fixed 1e-4 s run and adaptive runs (extrapolation estimate, order 1; and the
-   doubling estimate at one tolerance) over --t-end, then at tolerances 1e-3 to 1e-6 over --sweep-t-end, each
-   against the reference solver
-   (max|z - z_ref| / max|z_ref| on a 10 ms grid): communication steps, rejected steps, smallest and largest
-   step, error, wall time.  Targets: an adaptive run with an error no larger than the fixed run's, at most a
-   third of its communication steps and less wall time; error / tolerance within [0.1, 10] for every tolerance.
-2. Two coupled Oscillators (tests/third_party's C FMU, compiled now; FMI 2.0, no FMU state), each driven by the
-   other's x, against the exact solution of the linear system (a matrix exponential): the fixed step and the
-   adaptive runs the same way.
+   fixed step first order: the fixed 1e-4 s run (the compiled loop) and adaptive runs (extrapolation estimate,
+   order 1, the compiled adaptive loop; and the doubling estimate, Python, at one tolerance) over --t-end, then
+   at tolerances 1e-3 to 1e-6 over --sweep-t-end, each against the reference solver (max|z - z_ref| /
+   max|z_ref| on a 10 ms grid): communication steps, rejected steps, smallest and largest step, error, wall
+   time, and each adaptive run's steps, error and wall time as ratios of the fixed run's.  Targets: an adaptive
+   run with an error no larger than the fixed run's, at most a third of its communication steps and less wall
+   time; error / tolerance within [0.1, 10] for every tolerance.
+2. Two coupled Oscillators (tests/third_party's C FMU, compiled now; FMI 2.0, first order in its step: 8
+   semi-implicit Euler substeps), each driven by the other's x, against the exact solution of the linear system
+   (a matrix exponential): the fixed step and the adaptive runs the same way, with the extrapolation estimate
+   (20 s, which sees the inputs only) and the doubling estimate (--doubling-t-end: it repeats steps from the
+   FMU's saved state, so it sees the FMU's own integration error; its steps grow as 1 / tolerance).
 
-With --smoke: 0.2 s of each, one tolerance: that it runs, not what it finds.
+With --smoke: 0.2 s of each (the doubling Oscillators 0.25 s), one tolerance: that it runs, not what it finds.
 
-Usage: python benchmarks/bench_tolerance.py [--kind native|pythonfmu] [--t-end 10] [--sweep-t-end 2] [--smoke]
-       [--fmu-dir KIND=DIR]
+Usage: python benchmarks/bench_tolerance.py [--kind native|pythonfmu] [--t-end 10] [--sweep-t-end 2]
+       [--doubling-t-end 2] [--smoke] [--fmu-dir KIND=DIR]
 """
 
 import argparse
@@ -90,7 +93,9 @@ def oscillator_exact(times):
     return states[:, 0], states[:, 2]
 
 
-def oscillator_rows(fmu, t_end, tolerances):
+def oscillator_rows(fmu, t_end, tolerances, estimate="extrapolation"):
+    """[(label, steps, rejected, smallest, largest, error, wall s, tolerance)] of the two Oscillators: the fixed
+    grid / 64 step, then the adaptive runs with ``estimate`` (recorded on the grid of 1/64 s)."""
     paths = {"Oscillator": fmu}
     grid = 1 / 64
     times = np.arange(int(round(t_end / grid)) + 1) * grid
@@ -105,9 +110,9 @@ def oscillator_rows(fmu, t_end, tolerances):
     rows.append((f"fixed {fixed_step:g} s", fixed.steps, 0, fixed_step, fixed_step, error(fixed), fixed.wall_time_s,
                  None))
     for tol in tolerances:
-        result = simulate(oscillator_system(), paths, grid, t_end, 1, control=StepControl(tol))
+        result = simulate(oscillator_system(), paths, grid, t_end, 1, control=StepControl(tol, estimate))
         stats = result.step_control
-        rows.append((f"extrapolation tol {tol:g}", stats["communication_steps"], stats["rejected_steps"],
+        rows.append((f"{estimate} tol {tol:g}", stats["communication_steps"], stats["rejected_steps"],
                      stats["smallest_step_s"], stats["largest_step_s"], error(result), result.wall_time_s, tol))
     return rows
 
@@ -121,15 +126,23 @@ def print_rows(title, rows):
         print(f"{label:<26}{steps:>9}{rejected:>9}{smallest:>10.2e}{largest:>10.2e}{error:>10.2e}{ratio}{wall:>8.2f}")
 
 
-def targets(rows):
-    """Whether an adaptive run beats the fixed one (error, a third of its steps, wall time), and err/tol."""
+def targets(rows, estimate="extrapolation"):
+    """Each adaptive run (``estimate``) against the fixed one (rows[0]) as ratios of the same run, whether one
+    meets all three targets (error no larger, at most a third of the steps, less wall time), and whether the
+    error is within 10x of the tolerance at every tolerance."""
     fixed = rows[0]
-    adaptive = [r for r in rows[1:] if r[0].startswith("extrapolation")]
-    winners = [r for r in adaptive if r[5] <= fixed[5] and 3 * r[1] <= fixed[1] and r[6] < fixed[6]]
+    adaptive = [r for r in rows[1:] if r[0].startswith(estimate)]
+    winners = []
+    for label, steps, _, _, _, error, wall, _ in adaptive:
+        held = (error <= fixed[5], 3 * steps <= fixed[1], wall < fixed[6])
+        print(f"  {label} / {fixed[0]}: steps {steps / fixed[1]:.3f} ({'<=' if held[1] else '>'} 1/3), "
+              f"error {error / fixed[5]:.2f} ({'<=' if held[0] else '>'} 1), "
+              f"wall {wall / fixed[6]:.2f} ({'<' if held[2] else '>='} 1)")
+        if all(held):
+            winners.append(label)
     follows = all(0.1 <= r[5] / r[7] <= 10 for r in adaptive)
-    best = winners[0][0] if winners else "none"
-    print(f"targets: error <= fixed, steps <= fixed/3, wall < fixed: {bool(winners)} ({best}); "
-          f"error within 10x of the tolerance at every tolerance: {follows}")
+    print(f"targets ({estimate}): error <= fixed, steps <= fixed/3 and wall < fixed in one run: {bool(winners)} "
+          f"({', '.join(winners) or 'none'}); error within 10x of the tolerance at every tolerance: {follows}")
 
 
 def main():
@@ -138,6 +151,9 @@ def main():
     parser.add_argument("--t-end", type=float, default=10.0, help="s of the insect loop's headline (default 10)")
     parser.add_argument("--sweep-t-end", type=float, default=2.0,
                         help="s of the insect loop at each tolerance 1e-3 to 1e-6 (default 2)")
+    parser.add_argument("--doubling-t-end", type=float, default=2.0,
+                        help="s of the Oscillators with the doubling estimate, a multiple of 1/64 (default 2; a "
+                             "first-order FMU: steps grow as 1 / tolerance, 1e-6 takes minutes in the Python loop)")
     parser.add_argument("--smoke", action="store_true", help="0.2 s of each at one tolerance: that it runs")
     add_fmu_dir_option(parser, ("native", "pythonfmu"))
     args = parser.parse_args()
@@ -151,6 +167,7 @@ def main():
     rows = insect_rows(kind, fmu_dir, t_end, headline, 1e-3)
     print_rows(title.format(t_end), rows)
     targets(rows)
+    targets(rows, "doubling")
     rows = insect_rows(kind, fmu_dir, sweep_t_end, tolerances, None)
     print_rows(title.format(sweep_t_end), rows)
     targets(rows)
@@ -161,12 +178,16 @@ def main():
     if why:
         print(f"\ntwo coupled Oscillators skipped: {why}")
     else:
+        title = ("two coupled Oscillators (tests/third_party, C, FMI 2.0), {:g} s, max relative error of x against "
+                 "the exact solution, {} estimate")
         with tempfile.TemporaryDirectory() as scratch:
             fmu = third_party.build_c_fmu("Oscillator", Path(scratch))
-            rows = oscillator_rows(fmu, 2.0 if args.smoke else 20.0, (3e-3, *tolerances))
-        print_rows("two coupled Oscillators (tests/third_party, C, FMI 2.0), max relative error of x against the "
-                   "exact solution", rows)
-        targets(rows)
+            for estimate, span in (("extrapolation", 2.0 if args.smoke else 20.0),
+                                   ("doubling", 0.25 if args.smoke else args.doubling_t_end)):
+                rows = oscillator_rows(fmu, span, (3e-3, *tolerances) if estimate == "extrapolation" else tolerances,
+                                       estimate)
+                print_rows(title.format(span, estimate), rows)
+                targets(rows, estimate)
     print(f"\n{time.perf_counter() - started:.1f} s in all")
 
 

@@ -103,7 +103,7 @@ class _Adaptive(ctypes.Structure):
                 *((name, ctypes.c_double) for name in ("landing_slack", "landed_within", "residual_floor")),
                 *((name, ctypes.c_void_p) for name in ("kept", "magnitude", "mean", "predicted")),
                 *((name, ctypes.c_int) for name in ("started", "n_kept", "has_prediction", "landed")),
-                ("times", ctypes.c_double * 3), ("t", ctypes.c_double), ("h", ctypes.c_double), ("taken", ctypes.c_double),
+                ("times", ctypes.c_double * 3), *((name, ctypes.c_double) for name in ("t", "h", "taken")),
                 ("point", ctypes.c_long), ("accepted", ctypes.c_long),
                 ("smallest_step", ctypes.c_double), ("largest_step", ctypes.c_double)]
 
