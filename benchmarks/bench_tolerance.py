@@ -57,6 +57,8 @@ def insect_rows(kind, fmu_dir, t_end, tolerances, doubling_tolerance):
     ref, _ = reference(base.with_options(step=GRID / 10, record_every=10))
     z_ref = ref.column("z")
     rows = []
+    # untimed: a process's first run compiles the master loop into the build cache (when its source changed)
+    run(base.with_options(t_end=GRID, step=FIXED_STEP), fmu_dir)
     fixed, summary = run(base.with_options(step=FIXED_STEP, record_every=int(round(GRID / FIXED_STEP))), fmu_dir)
     rows.append((f"fixed {FIXED_STEP:g} s", summary["steps"], 0, FIXED_STEP, FIXED_STEP,
                  relative_error(fixed.column("z"), z_ref), fixed.wall_time_s, None))

@@ -10,6 +10,13 @@ record, bounds check, value checks and progress points.  Python then turns what
 the loop returns into the run's outcome with the same checks and messages, so
 the two loops give identical results (tests/test_compiled_loop.py).
 
+The adaptive loop with the extrapolation estimate (hoverfmu.cosim.master.execution.AdaptiveLoop) runs in C
+alike, under the same conditions (:func:`adaptive_plan`, :func:`run_adaptive`): the input extrapolation, the
+residual and the step formula are the same floating-point operations in the same order as
+hoverfmu.cosim.master.step_control's (compiled with -ffp-contract=off; Python's ``**`` is libm's pow, as C's),
+with its constants passed from there, so the trace, the step statistics and the outcome are the same bits.
+The doubling estimate runs in Python.
+
 The library is compiled on first use with the C compiler the native FMUs use,
 into the build cache ($HOVERFMU_CACHE); without a compiler, on another system,
 or with HOVERFMU_PYTHON_LOOP=1 the Python loop runs.  An error an FMU only logs

@@ -15,6 +15,11 @@
  * this again from the next point.  Used for systems without function blocks and
  * String connections (those run in Python).
  *
+ * hv_master_adaptive runs the adaptive loop of the extrapolation estimate
+ * (hoverfmu.cosim.master.execution.AdaptiveLoop) on the same plan: steps
+ * landing on the recorded grid, the inputs set to their extrapolated means,
+ * the residual and the next step, with the same operations as the Python code.
+ *
  * Also here, for any FMI 2.0 instance: hv_fmi2_log, the logger callback that
  * formats an FMU's printf-style message (ctypes cannot take C varargs) and
  * passes it on to the instance's own Python log function.
