@@ -21,8 +21,9 @@ Each next step is h * min(fac_max, max(fac_min, safety * (1 / err)^(1/q))), q th
 grows with (``order + 1`` for the extrapolation, 2 for doubling, whose method is second order with the mean
 held), within [min_step, max_step] and landing on every point of the recorded grid.  An FMU whose own
 integration is first order in the communication step (tests/third_party's Oscillator) makes the doubling
-estimate grow as h instead: it is then a third of the halves' error and the step settles more slowly, but where
-the error is the tolerance (docs/master.md, *A tolerance instead of a step*).
+estimate grow as h instead: it is then a third of the halves' error and the step settles more slowly (still where
+the estimate meets the tolerance; measured errors 0.3 to 1.2 times it: docs/master.md, *A tolerance instead of a
+step*).
 """
 
 from dataclasses import dataclass
