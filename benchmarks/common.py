@@ -41,7 +41,7 @@ def timed(function, times):
 
 def add_fmu_dir_option(parser, kinds):
     """``--fmu-dir KIND=DIR`` (repeatable): FMUs already built, of a kind in ``kinds``, used as they are instead
-    of a build of that kind (tests/test_scripts.py hands the session's FMUs to the smoke runs this way)."""
+    of a build of that kind (tests/test_benchmarks.py hands the session's FMUs to the smoke runs this way)."""
     def kind_and_folder(text):
         kind, _, folder = text.partition("=")
         if kind not in kinds or not folder:

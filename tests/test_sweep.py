@@ -255,11 +255,12 @@ def test_failed_runs_are_recorded_and_the_sweep_goes_on(tmp_path, client, fmu_ha
     assert rerun.ran == 0  # a failed run is finished: its failure is a result
 
 
-def test_cli_sweep_prints_a_summary_and_exits_1_on_a_diverged_run(tmp_path, capsys, fmu_dir):
+def test_cli_sweep_prints_a_summary_and_exits_1_on_a_diverged_run(tmp_path, capsys, client, fmu_dir):
     sweep = write(tmp_path / "s.toml", "[base]\nt_end = 1.0\n[base.params]\n'plant.kd1' = 0\n'plant.kd2' = 0\n"
                   "[grid.params]\nK = [10000, 1e9]\n")
     out = tmp_path / "out"
-    assert main(["sweep", str(sweep), "--workers", "2", "--fmu-dir", str(fmu_dir), "--out", str(out)]) == 1
+    assert main(["sweep", str(sweep), "--scheduler", client.scheduler.address, "--fmu-dir", str(fmu_dir),
+                 "--out", str(out)]) == 1
     text = capsys.readouterr().out
     assert "params.K" in text and "diverged" in text and "2 runs (2 grid points)" in text
     assert {r["status"] for r in rows(out)} <= {"ok", "diverged"} and len(rows(out)) == 2
@@ -330,16 +331,18 @@ def _assert_store_is_whole(out, total):
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
-def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir, how):
+def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, native_fmu_dir, how):
+    """Native FMUs at 2.5e-4 s: a run of 10 s is about 0.1 s of loop, so the kill after two of the 16 runs
+    comes while most are left, and the rerun is cheap (the store and the resume do not depend on the kind)."""
     total = 16
     # On a loaded machine this process may not run again before a short sweep has finished: then the kill
     # came too late to test anything, and the sweep is made once four times longer (the rerun only runs
     # what is left, so the short sweep keeps the test cheap where it can)
-    for t_end in (4.0, 16.0):
-        sweep = write(tmp_path / "s.toml", f"[base]\nt_end = {t_end}\n[grid]\nw0 = [0.1, 0.2, 0.3, -0.1]\n"
-                      "species = ['hawkmoth', 'hoverfly', 'cranefly', 'bumblebee']\n")
+    for t_end in (10.0, 40.0):
+        sweep = write(tmp_path / "s.toml", f"[base]\nt_end = {t_end}\nstep = 2.5e-4\nnative = true\n[grid]\n"
+                      "w0 = [0.1, 0.2, 0.3, -0.1]\nspecies = ['hawkmoth', 'hoverfly', 'cranefly', 'bumblebee']\n")
         out = tmp_path / f"out-{t_end:g}"
-        process = _start_sweep(sweep, out, fmu_dir)
+        process = _start_sweep(sweep, out, native_fmu_dir)
         _wait_for_runs(process, out, 2)
         children = psutil.Process(process.pid).children(recursive=True)
         process.send_signal(how)
@@ -358,7 +361,7 @@ def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir
         return  # the store is whole as after SIGKILL; resuming it is the SIGKILL case's (a cluster start less)
 
     rerun = subprocess.run([sys.executable, "-m", "hoverfmu.cosim.cli", "sweep", str(sweep), "--workers", "2",
-                            "--fmu-dir", str(fmu_dir), "--out", str(out)], capture_output=True, text=True,
+                            "--fmu-dir", str(native_fmu_dir), "--out", str(out)], capture_output=True, text=True,
                            timeout=300)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{done} were already done, {total - done} ran now" in rerun.stdout
@@ -368,7 +371,7 @@ def test_killed_sweep_loses_nothing_and_the_rerun_completes_it(tmp_path, fmu_dir
     # as an uninterrupted run: the same numbers to the last bit
     records = {r["id"]: r for r in read_records(out)}
     for record in (records[table[0]["id"]], records[table[-1]["id"]]):
-        _, direct = run(Scenario(**record["scenario"]), fmu_dir)
+        _, direct = run(Scenario(**record["scenario"]), native_fmu_dir)
         assert all(record["summary"][k] == direct[k] for k in ("final_z", "peak_z", "overshoot_pct", "steps"))
 
 
