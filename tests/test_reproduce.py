@@ -172,8 +172,8 @@ def test_expected_duration_counts_the_plans_runs():
     assert expected["total_s"] == pytest.approx(7.0 + sum(expected["sections"].values()), rel=1e-12)
     region = [w for w in work if w[0] == "11 stable_region" and w[3] == 5 * 5]  # the 5 x 5 hawkmoth region
     assert len(region) == 1 and region[0][1] == "native" and region[0][4] == 100_000  # 100 s at 1 ms, native
-    assert {w[1] for w in work if w[0].startswith(("6", "11"))} == {"native"}  # the study kind
-    assert {w[1] for w in work if not w[0].startswith(("6", "11"))} == {"pythonfmu"}  # the report's kind
+    assert {w[1] for w in work if w[0].startswith(("5", "6", "11"))} == {"native"}  # the study kind
+    assert {w[1] for w in work if not w[0].startswith(("5", "6", "11"))} == {"pythonfmu"}  # the report's kind
 
 
 @pytest.mark.parametrize("quick", [True, False])
@@ -247,7 +247,7 @@ def test_a_quick_report_runs_section_11_with_the_native_fmus_and_says_so(tmp_pat
     record_sections(monkeypatch, seen)
     reproduce(tmp_path, quick=True, kind=FmuKind.PYTHONFMU, study_kind=FmuKind.NATIVE)
     text = (tmp_path / "report.md").read_text()
-    assert "the GA's (section 6) and those of section 11 with the native (C) FMUs" in text
+    assert "those of section 5, the GA's (section 6) and those of sections 11-13 with the native (C) FMUs" in text
     assert json.loads((tmp_path / "results.json").read_text())["study_native"] is True
 
 

@@ -1,27 +1,25 @@
 """Section 11.1 of the report: Table III's (a, K) of every species over the long horizon, and other hawkmoth
 dither amplitudes."""
 
-from hoverfmu.cosim.hover.scenario import Scenario
 from hoverfmu.fmus.common.species import species_parameters
 
 from .report import fmt, outcome_text, pyplot, table, thin
 
 
-def section_long_horizon(report, results, plan):
+def section_long_horizon(report, results, plan, figure_runs):
     """11.1 from ``results`` (``results["beyond"]``: long_horizon, amplitude_scan_hawkmoth, stable_region), with a
-    figure of z over the long horizon for each of ``plan.horizon_species`` (direct runs at the fine step)."""
-    from hoverfmu.cosim.hover.api import run
+    figure of z over the long horizon for each of ``plan.horizon_species`` (``figure_runs``: {species: (t, z)},
+    thinned, of the long-horizon grid's runs)."""
     from hoverfmu.cosim.studies import beyond
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, sharex=True, figsize=(10, 5))
     for axis, name in zip(axes.flat, plan.horizon_species):
-        result, summary = run(Scenario(species=name, t_end=beyond.LONG_T_END, step=beyond.FINE_STEP,
-                                       record_every=40, native=report.study_kind.native, fmi=report.study_kind.fmi))
-        axis.plot(*thin(result.column("time"), result.column("z")), lw=0.7, color="k")
+        axis.plot(*thin(*figure_runs[name]), lw=0.7, color="k")
         axis.set_ylim(-0.3, 0.4)
-        label = beyond.outcome(summary, beyond.LONG_SETTLE_S)
-        axis.set_title(f"{name}: {label}" + (f" at {summary['failed_at_s']:.4g} s" if label == "diverged" else ""),
+        cell = results["long_horizon"][name]
+        label = cell["status"]
+        axis.set_title(f"{name}: {label}" + (f" at {cell['diverged_at_s']:.4g} s" if label == "diverged" else ""),
                        fontsize=8)
         axis.set_ylabel("z [m] (down)")
     for axis in axes[-1]:

@@ -46,6 +46,24 @@ def _timed(timings, key, function, *args, **kwargs):
     return value
 
 
+FIGURE_EVERY = 10
+"""The long-horizon figure keeps every FIGURE_EVERY-th recorded point of the grid's runs (recorded every 1 ms:
+a point every 10 ms, 10 000 over 100 s)."""
+
+
+def _thinning(report, figure_runs):
+    """A runner for the long-horizon grid that co-simulates each run once for its summary and its figure
+    (:func:`.report.thinned_run`, in parallel on the workers), the thinned (t, z) of each in ``figure_runs``
+    by species."""
+    from .report import thinned_run
+
+    def runner(scenarios, name):
+        done = report.compute([(thinned_run, (s, FIGURE_EVERY)) for s in scenarios])
+        figure_runs.update((s.species, trace) for s, (_, trace) in zip(scenarios, done))
+        return [summary for summary, _ in done]
+    return runner
+
+
 def section_beyond(report, runner, plan, quick):
     """11. The studies of ``hoverfmu.cosim.studies.beyond``, each a figure and a table; ``results["beyond"]``."""
     from hoverfmu.cosim.studies import beyond
@@ -58,13 +76,15 @@ def section_beyond(report, runner, plan, quick):
                "it *settles within T* when it reaches its horizon and z stays within 2 % of its final value from T "
                "on (stepinfo's settling time <= T); *unsettled* runs reach the horizon without settling. Nothing "
                "here is the paper's result. " + _plan_text(plan, quick, report.results.get("plan_levels")))
-    results["long_horizon"] = _timed(timings, "long_horizon", beyond.long_horizon, runner, plan.horizon_species, kind)
+    figure_runs = {}
+    results["long_horizon"] = _timed(timings, "long_horizon", beyond.long_horizon, _thinning(report, figure_runs),
+                                     plan.horizon_species, kind)
     results["amplitude_scan_hawkmoth"] = _timed(
         timings, "amplitude_scan", beyond.amplitude_scan, runner, "hawkmoth", plan.amplitudes, kind,
         t_end=plan.amplitude_t_end, settle_within=plan.amplitude_t_end / 2)
     results["stable_region"] = _timed(timings, "stable_region", beyond.stability_region, runner,
                                       plan.region_species, plan.a_factors, plan.K_values, kind)
-    section_long_horizon(report, results, plan)
+    section_long_horizon(report, results, plan, figure_runs)
     section_region(report, results["stable_region"])
     detail = _timed(timings, "delay_margin", beyond.delay_margin, runner, plan.delay_species, kind,
                     max_delay=plan.delay_max)

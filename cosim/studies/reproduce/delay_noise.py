@@ -7,25 +7,31 @@ from hoverfmu.cosim.hover import paper
 from .report import fmt, pyplot, table, thin
 
 
-def section_delay_noise(report, runner, quick):
-    """7: hawkmoth ES with each of the paper's delays (direct runs), then noise variances up to the paper's
-    over 2 (quick) or 4 seeds (a grid through ``runner``), one figure; ``results["noise_stable_fraction"]``."""
-    from hoverfmu.cosim.hover.api import run
-
+def section_delay_noise(report, quick):
+    """7: hawkmoth ES with each of the paper's delays, then noise variances up to the paper's over 2 (quick) or
+    4 seeds, one figure; ``results["noise_stable_fraction"]``.  Every run at once (:meth:`Report.runs`: in
+    parallel on the workers, the figure's noisy runs those of the grid)."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
     rows, statuses = [], set()
-    for delay in paper.DELAYS_S:
-        result, summary = run(report.scenario(delay=delay))
+    shown = (1e-6, paper.NOISE_VARIANCE_M2)
+    variances = (1e-8, 1e-7, 1e-6, 1e-5, paper.NOISE_VARIANCE_M2)
+    seeds = (1, 2) if quick else (1, 2, 3, 4)
+    groups = {"fine": [report.scenario(noise_var=paper.NOISE_VARIANCE_M2, seed=1, step=1e-4, record_every=20)],
+              "delays": [report.scenario(delay=delay) for delay in paper.DELAYS_S],
+              "shown": [report.scenario(noise_var=variance, seed=1) for variance in shown],
+              "clean": [report.scenario()],
+              "grid": [report.scenario(noise_var=v, seed=seed) for v in variances for seed in seeds]}
+    runs = iter(report.runs([s for group in groups.values() for s in group]))  # the longest, fine, first
+    runs = {name: [next(runs) for _ in group] for name, group in groups.items()}
+    for delay, (result, summary) in zip(paper.DELAYS_S, runs["delays"]):
         statuses.add(summary["status"])
         axes[0].plot(*thin(result.column("time"), result.column("z")), lw=0.7, label=f"t_d = {delay} s")
         rows.append((delay, summary["status"], fmt(summary["final_z"], ".4f"), fmt(summary["overshoot_pct"], ".1f"),
                      fmt(summary["settling_time_s"], ".2f")))
     axes[0].set_ylabel("z [m]")
     axes[0].legend(fontsize=7)
-    variances = (1e-8, 1e-7, 1e-6, 1e-5, paper.NOISE_VARIANCE_M2)
-    seeds = (1, 2) if quick else (1, 2, 3, 4)
-    summaries = runner([report.scenario(noise_var=v, seed=seed) for v in variances for seed in seeds], "noise")
+    summaries = [summary for _, summary in runs["grid"]]
     noise_rows, stable, earliest = [], {}, {}
     for i, variance in enumerate(variances):
         chunk = summaries[i * len(seeds):(i + 1) * len(seeds)]
@@ -35,12 +41,10 @@ def section_delay_noise(report, runner, quick):
         noise_rows.append((f"{variance:g}", f"{len(ok)}/{len(chunk)}",
                            fmt(np.mean([c["final_z"] for c in ok]), ".4f") if ok else "n/a",
                            fmt(earliest[variance], ".2f") if earliest[variance] is not None else ""))
-    for variance in (1e-6, paper.NOISE_VARIANCE_M2):
-        result, summary = run(report.scenario(noise_var=variance, seed=1))
+    for variance, (result, summary) in zip(shown, runs["shown"]):
         label = f"noise variance {variance:g} m^2" + ("" if summary["status"] == "ok" else " (diverged)")
         axes[1].plot(*thin(result.column("time"), result.column("z")), lw=0.7, label=label)
-    _, fine = run(report.scenario(noise_var=paper.NOISE_VARIANCE_M2, seed=1, step=1e-4, record_every=20))
-    clean, _ = run(report.scenario())
+    (_, fine), (clean, _) = runs["fine"][0], runs["clean"][0]
     axes[1].plot(*thin(clean.column("time"), clean.column("z")), "k", lw=0.7, label="no noise")
     axes[1].set_ylabel("z [m]")
     axes[1].set_ylim(-0.2, 0.3)

@@ -18,12 +18,13 @@ def _es_pid_fields(es, pid):
 
 def section_es_vs_pid(report, runner):
     """5: ES (10 s, Table III's a, and a = :data:`READING_A` and its neighbours for 5b) and the hand-tuned PID
-    (20 s) at each w0 of the paper, one grid through ``runner``; ``results["es_vs_pid"]``; then 5b."""
+    (20 s) at each w0 of the paper, one grid through ``runner`` with the study kind of FMU (``Report.study_kind``:
+    native in a quick report; its 80 000-step PID runs dominate the section); ``results["es_vs_pid"]``; then 5b."""
     w0s = paper.W0_CASES
     amplitudes = (None, READING_A, *READING_NEIGHBOURS)  # None: Table III's a
-    scenarios = [report.scenario(w0=w0, **({} if a is None else {"params": {"controller.a": a}}))
+    scenarios = [report.study_scenario(w0=w0, **({} if a is None else {"params": {"controller.a": a}}))
                  for a in amplitudes for w0 in w0s]
-    scenarios += [report.scenario(controller="pid", t_end=20.0, w0=w0) for w0 in w0s]
+    scenarios += [report.study_scenario(controller="pid", t_end=20.0, w0=w0) for w0 in w0s]
     summaries = runner(scenarios, "es-vs-pid")
     es = {a: dict(zip(w0s, summaries[i * len(w0s):(i + 1) * len(w0s)])) for i, a in enumerate(amplitudes)}
     pid = dict(zip(w0s, summaries[len(amplitudes) * len(w0s):]))

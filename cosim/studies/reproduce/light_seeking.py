@@ -39,21 +39,19 @@ def hover_figures(result, frequency):
     return float(np.mean(z[t >= t[-1] - LAST_S])), settling if settling <= t[-1] - LAST_S else float("nan")
 
 
-def _hover_run(scenario):
-    """(result, {status, hover_z, settling_time_s}) of one light run."""
-    from hoverfmu.cosim.hover.api import run
+def _hover_run(place, scenario):
+    """(result, {status, hover_z, settling_time_s}) of one light run at ``place`` (:meth:`Report.compute`)."""
+    from .report import co_simulate
 
-    result, summary = run(scenario)
+    result, summary = co_simulate(place, scenario)
     hover_z, settling = hover_figures(result, scenario.setup.frequency)
     return result, {"status": summary["status"], "hover_z": hover_z, "settling_time_s": settling}
 
 
-def _species_runs(report, t_end, axis):
-    """One run per species; rows of the table and {species: {...}} for results.json."""
+def _species_rows(scenarios, runs, axis):
+    """Rows of the table and {species: {...}} for results.json of the species' runs; their curves on ``axis``."""
     rows, found = [], {}
-    for name in SPECIES:
-        scenario = _scenario(report, species=name, t_end=t_end)
-        result, summary = _hover_run(scenario)
+    for name, scenario, (result, summary) in zip(SPECIES, scenarios, runs):
         hover_z, settling = summary["hover_z"], summary["settling_time_s"]
         sensor = scenario.setup.sensor
         level = light.light_intensity(hover_z, LIGHT_Z, sensor["P"], sensor["r0"]) \
@@ -72,41 +70,58 @@ def _study_rows(summaries, labels):
             for label, s in zip(labels, summaries)]
 
 
-def _reference_check(report, delay, t_end):
-    """max |z - z_ref| / max |z_ref| of the hawkmoth light loop with ``delay``, co-simulation against the
-    reference solver."""
-    from hoverfmu.cosim.hover.api import run
+def _reference_error(place, scenario):
+    """max |z - z_ref| / max |z_ref| of ``scenario``, co-simulation at ``place`` against the reference solver."""
+    from .report import co_simulate
 
-    scenario = _scenario(report, delay=delay, t_end=t_end)
-    result, _ = run(scenario)
+    result, _ = co_simulate(place, scenario)
     reference = reference_solve(scenario.setup)
     z, z_ref = result.column("z"), reference.column("z")
     return float(np.max(np.abs(z - z_ref)) / np.max(np.abs(z_ref)))
 
 
+def _settings(quick):
+    """The section's runs: (t_end s, delays s, noise variances (W/m^2)^2, seeds, the reference check's delay s
+    and t_end s)."""
+    if quick:
+        return 10.0, (0.01, 0.02), (1e-3, 1e-1), (1,), 0.02, 2.0
+    return 20.0, (0.01, 0.02, 0.03, 0.04), (1e-3, 1e-2, 1e-1, 1.0), (1, 2, 3), 0.02, 5.0
+
+
+def _scenarios(report, quick):
+    """(the species' scenarios, the hawkmoth's with a delay or noise, the reference check's)."""
+    t_end, delays, variances, seeds, check_delay, check_end = _settings(quick)
+    hovering = [_scenario(report, species=name, t_end=t_end) for name in SPECIES]
+    studied = [_scenario(report, delay=d, t_end=t_end) for d in delays] + \
+        [_scenario(report, noise_var=v, seed=s, t_end=t_end) for v in variances for s in seeds]
+    return hovering, studied, _scenario(report, delay=check_delay, t_end=check_end)
+
+
+def light_calls(report, quick):
+    """The section's work as calls of :meth:`Report.compute`: the reference check, then every light run."""
+    hovering, studied, check = _scenarios(report, quick)
+    return [(_reference_error, (check,))] + [(_hover_run, (s,)) for s in hovering + studied]
+
+
 def section_light_seeking(report, quick):
     """12: every species' light-seeking hover, delays and noise on the intensity (hawkmoth), and the reference
-    check; ``results["light_seeking"]``.  A few runs (10 in a quick report), each in this process."""
-    t_end = 10.0 if quick else 20.0
+    check; ``results["light_seeking"]``.  A few runs (10 and the check in a quick report), all at once
+    (:func:`light_calls`; :meth:`Report.compute`: in parallel on the workers)."""
+    t_end, delays, variances, seeds, check_delay, check_end = _settings(quick)
+    hovering, _, _ = _scenarios(report, quick)
+    error, *runs = report.compute(light_calls(report, quick))
     plt = pyplot()
     fig, axis = plt.subplots(figsize=(7, 3.8))
-    rows, found = _species_runs(report, t_end, axis)
+    rows, found = _species_rows(hovering, runs[:len(SPECIES)], axis)
     axis.axhline(LIGHT_Z, color="k", ls=":", lw=0.8, label="the light")
     axis.invert_yaxis()  # z is positive downward: up is up
     axis.set_xlabel("t [s]")
     axis.set_ylabel("cycle-mean z [m]")
     axis.legend(fontsize=7)
     fig.tight_layout()
-    delays = (0.01, 0.02) if quick else (0.01, 0.02, 0.03, 0.04)
-    variances = (1e-3, 1e-1) if quick else (1e-3, 1e-2, 1e-1, 1.0)
-    seeds = (1,) if quick else (1, 2, 3)
-    studied = [_scenario(report, delay=d, t_end=t_end) for d in delays] + \
-        [_scenario(report, noise_var=v, seed=s, t_end=t_end) for v in variances for s in seeds]
-    summaries = [_hover_run(scenario)[1] for scenario in studied]
+    summaries = [summary for _, summary in runs[len(SPECIES):]]
     delay_rows = _study_rows(summaries[:len(delays)], [f"{d:g} s" for d in delays])
     noise_rows = _study_rows(summaries[len(delays):], [f"{v:g}, seed {s}" for v in variances for s in seeds])
-    check_delay, check_end = 0.02, (2.0 if quick else 5.0)
-    error = _reference_check(report, check_delay, check_end)
     report.results["light_seeking"] = {
         "light_z": LIGHT_Z, "t_end": t_end, "species": found,
         "delay": dict(zip(map(str, delays), summaries[:len(delays)])),

@@ -11,14 +11,13 @@ from .report import pyplot, thin
 def section_open_loop(report):
     """3: hawkmoth over 10 s, open loop at the trim amplitude (ES with K = 0) against ES, z and the cycle mean
     of w in one figure."""
-    from hoverfmu.cosim.hover.api import run
-
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
     finals = {}
     frequency = species_parameters("hawkmoth")["f"]
-    for controller, colour in (("open-loop", "r"), ("es", "b")):
-        result, summary = run(report.scenario(controller=controller, t_end=10.0))
+    controllers = ("open-loop", "es")
+    runs = report.runs([report.scenario(controller=controller, t_end=10.0) for controller in controllers])
+    for controller, colour, (result, summary) in zip(controllers, ("r", "b"), runs):
         t = result.column("time")
         finals[controller] = summary["final_z"]
         axes[0].plot(*thin(t, result.column("z")), colour, lw=0.8, label=controller)

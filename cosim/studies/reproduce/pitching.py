@@ -8,7 +8,6 @@ data the repository cites, so the linearisation's eigenvalues and the loop's out
 checked by the reference solver.
 """
 
-from functools import lru_cache
 from math import log, pi
 
 import numpy as np
@@ -54,23 +53,22 @@ def _modes(values):
     return out
 
 
-def _linearisation(report, species):
-    params = pitching.plant_parameters(species, h=1.0, I_y=1.0)  # h = 1 m: M_u/h and M_q/h^2 read directly
-    d = pitching.averaged_derivatives(params)
+def _linearisation(report, species, d):
+    """The table's rows of ``species``' derivatives ``d``, at h = 1 m: M_u/h and M_q/h^2 read directly."""
     rows = [(name, fmt(d.derivative(*key)), unit) for name, key, unit in (
         ("X_u", ("X", "u"), "1/s"), ("Z_w", ("Z", "w"), "1/s"), ("X_w", ("X", "w"), "1/s"),
         ("Z_u", ("Z", "u"), "1/s"), ("M_u / (m h)", ("M", "u"), "1/s"), ("M_q / (m h^2)", ("M", "q"), "1/s"))]
     rows.append(("M_stroke_mean / m", fmt(d.control[2]), "m/s^2 per rad"))
     report.results.setdefault("pitching", {})[species] = {r[0]: float(r[1]) for r in rows}
-    return d, rows
+    return rows
 
 
-def _eigen_map(species, h_values, ky_values):
+def _eigen_map(species, h_values, ky_values, derivatives):
+    """Rows of the eigenvalue map; ``derivatives``: those of each of ``h_values`` (h/R)."""
     p = species_parameters(species)
     R, m = p["R_mm"] * 1e-3, p["m_mg"] * 1e-6
     rows = []
-    for h in h_values:
-        d = pitching.averaged_derivatives(pitching.plant_parameters(species, h * R, 1.0))
+    for h, d in zip(h_values, derivatives):
         for ky in ky_values:
             values = pitching.eigenvalues(d, m, m * (ky * R) ** 2)
             modes = "; ".join(f"{fmt(per, '.3g')} s / {fmt(t, '.3g')} s {kind}" for per, t, kind in _modes(values))
@@ -78,28 +76,67 @@ def _eigen_map(species, h_values, ky_values):
     return rows
 
 
-@lru_cache(maxsize=4)
-def _held(species, t_end):
-    """The ES loop with the pitch held (the 2-DOF plant; h, I_y and k_q do not enter): (times, states)."""
+def _held(place, species, t_end):
+    """The ES loop with the pitch held (the 2-DOF plant; h, I_y and k_q do not enter), reference solver:
+    (times, z).  ``place``: unused (:meth:`Report.compute`; no FMU)."""
     params = pitching.plant_parameters(species, 0.0, 1.0)
-    return pitching.reference_loop(params, pitching.es_parameters(species), 0.0, t_end, held=True)
+    times, states = pitching.reference_loop(params, pitching.es_parameters(species), 0.0, t_end, held=True)
+    return times, states[:, 1]
 
 
-def _loop_point(paths, species, h, ky, k_q, t_end, step=2e-3):
-    """One map point: co-simulation and reference solver; (co-sim hovers, reference hovers, max |dz| m)."""
+def _loop_traces(place, kind, species, h, ky, k_q, t_end, step=2e-3):
+    """One map point at ``place`` (:meth:`Report.compute`), co-simulated with the FMUs of ``kind`` and solved
+    by the reference solver: (co-simulation ended ok, its (t, z, theta), the reference's (t, z, theta))."""
     p = species_parameters(species)
     R, m = p["R_mm"] * 1e-3, p["m_mg"] * 1e-6
     params = pitching.plant_parameters(species, h * R, m * (ky * R) ** 2)
     es = pitching.es_parameters(species)
-    result = simulate(pitching.loop_system(params, es, k_q), paths, step, t_end, record_every=5)
-    t_c, z_c, th_c = result.column("time"), result.column("z"), result.column("theta")
+    paths = fmu_paths(place.fmu_dir(kind), ("PitchingPlant", "EsController"), kind)
+    result = simulate(pitching.loop_system(params, es, k_q), paths, step, t_end, record_every=5, pool=place.pool)
     t_r, y_r = pitching.reference_loop(params, es, k_q, t_end)
-    t_h, y_h = _held(species, t_end)
-    co = result.status == "ok" and pitching.hovers(t_c, z_c, th_c, t_end, np.interp(t_c, t_h, y_h[:, 1]))
-    ref = pitching.hovers(t_r, y_r[:, 1], y_r[:, 3], t_end, np.interp(t_r, t_h, y_h[:, 1]))
+    return (result.status == "ok", (result.column("time"), result.column("z"), result.column("theta")),
+            (t_r, y_r[:, 1], y_r[:, 3]))
+
+
+def _judged(traces, held, t_end):
+    """(co-sim hovers, reference hovers, max |dz| m) of :func:`_loop_traces`' outcome, against the ``held`` loop."""
+    ok, (t_c, z_c, th_c), (t_r, z_r, th_r) = traces
+    t_h, z_h = held
+    co = ok and pitching.hovers(t_c, z_c, th_c, t_end, np.interp(t_c, t_h, z_h))
+    ref = pitching.hovers(t_r, z_r, th_r, t_end, np.interp(t_r, t_h, z_h))
     n = min(len(t_r), len(t_c))
-    dz = float(np.max(np.abs(np.interp(t_r[:n], t_c, z_c) - y_r[:n, 1]))) if n else float("nan")
+    dz = float(np.max(np.abs(np.interp(t_r[:n], t_c, z_c) - z_r[:n]))) if n else float("nan")
     return co, ref, dz
+
+
+def _settings(quick):
+    """(the map's size: "quick" or "full", t_end s)."""
+    return ("quick", 4.0) if quick else ("full", 8.0)
+
+
+def _points(size):
+    """(the map points of ES alone, those with pitch-rate feedback, k_y/R of the latter): (h/R, k_y/R, k_q)."""
+    ky_mid = KY_OVER_R[size][len(KY_OVER_R[size]) // 2]
+    alone = [(h, ky, 0.0) for h in H_OVER_R[size] for ky in KY_OVER_R[size]]
+    return alone, [(h, ky_mid, k) for h in H_OVER_R[size] for k in K_Q[size]], ky_mid
+
+
+def pitching_calls(report, quick):
+    """The section's work as calls of :meth:`Report.compute`: the averaged derivatives (the hawkmoth's and the
+    bumblebee's at h = 1 m, the bumblebee's map), the held loop, then each distinct map point once."""
+    size, t_end = _settings(quick)
+    alone, fed, _ = _points(size)
+    R = species_parameters("bumblebee")["R_mm"] * 1e-3
+    derivatives = [(_derivatives, ("hawkmoth", 1.0)), (_derivatives, ("bumblebee", 1.0))]  # h = 1 m: see _linearisation
+    derivatives += [(_derivatives, ("bumblebee", h * R)) for h in H_OVER_R[size]]
+    return derivatives + [(_held, ("hawkmoth", t_end))] + [
+        (_loop_traces, (report.study_kind, "hawkmoth", h, ky, k_q, t_end)) for h, ky, k_q in dict.fromkeys(alone + fed)]
+
+
+def _derivatives(place, species, h):
+    """The averaged derivatives of ``species`` with the hinge ``h`` m above the centre of mass and I_y = 1 kg m^2
+    (q' = M/m: the derivatives do not depend on I_y).  ``place``: unused (:meth:`Report.compute`; no FMU)."""
+    return pitching.averaged_derivatives(pitching.plant_parameters(species, h, 1.0))
 
 
 def _cell(co, ref, dz):
@@ -108,19 +145,19 @@ def _cell(co, ref, dz):
 
 
 def section_pitching(report, quick):
-    """12: derived coefficients, averaged linearisation beside the published modes, and the ES maps."""
-    size = "quick" if quick else "full"
-    t_end = 4.0 if quick else 8.0
-    d, rows = _linearisation(report, "hawkmoth")
-    _, bee_rows = _linearisation(report, "bumblebee")
+    """13: derived coefficients, averaged linearisation beside the published modes, and the ES maps; the
+    section's work all at once (:func:`pitching_calls`; :meth:`Report.compute`: in parallel on the workers)."""
+    size, t_end = _settings(quick)
+    alone, fed, ky_mid = _points(size)
+    done, n = report.compute(pitching_calls(report, quick)), len(H_OVER_R[size])
+    (hawkmoth, bumblebee), bee_map, held, traces = done[:2], done[2:2 + n], done[2 + n], done[3 + n:]
+    rows = _linearisation(report, "hawkmoth", hawkmoth)
+    bee_rows = _linearisation(report, "bumblebee", bumblebee)
     bee = SUN_XIONG_2005_BUMBLEBEE
     bee_zw = report.results["pitching"]["bumblebee"]["Z_w"]
-    paths = fmu_paths(None, ("PitchingPlant", "EsController"), report.study_kind)
-    es_alone = [(f"{h:g}", f"{ky:g}", _cell(*_loop_point(paths, "hawkmoth", h, ky, 0.0, t_end)))
-                for h in H_OVER_R[size] for ky in KY_OVER_R[size]]
-    ky_mid = KY_OVER_R[size][len(KY_OVER_R[size]) // 2]
-    feedback = [(f"{h:g}", f"{k:g}", _cell(*_loop_point(paths, "hawkmoth", h, ky_mid, k, t_end)))
-                for h in H_OVER_R[size] for k in K_Q[size]]
+    outcomes = {point: _judged(trace, held, t_end) for point, trace in zip(dict.fromkeys(alone + fed), traces)}
+    es_alone = [(f"{h:g}", f"{ky:g}", _cell(*outcomes[(h, ky, k)])) for h, ky, k in alone]
+    feedback = [(f"{h:g}", f"{k:g}", _cell(*outcomes[(h, ky, k)])) for h, ky, k in fed]
     report.results["pitching"]["es_alone"] = es_alone
     report.results["pitching"]["pitch_rate_feedback"] = feedback
     report.add(
@@ -142,7 +179,7 @@ def section_pitching(report, quick):
         "ours over them (period / doubling or half time of each mode). Taha, Hajj and Nayfeh's and Sun, Wang "
         "and Xiong's hawkmoth derivatives could not be read for this repository and are not shown.",
         table(("h/R", "k_y/R", "largest Re 1/s", "modes (period / time)"),
-              _eigen_map("bumblebee", H_OVER_R[size], KY_OVER_R[size])),
+              _eigen_map("bumblebee", H_OVER_R[size], KY_OVER_R[size], bee_map)),
         f"Does natural ES on altitude alone (J = z^2, Table III's a and K) hover with the pitch free? Hawkmoth, "
         f"w0 = 0.2 m/s, {t_end:g} s, co-simulated (native FMUs, step 2 ms) and checked by the reference solver; "
         f"'hovers' = over the last second z within {pitching.HOVER_DZ_M} m of the same loop's with the pitch held "

@@ -122,16 +122,16 @@ QUICK_LADDERS = {
 }
 QUICK_AMPLITUDE_T_END = 100.0
 QUICK_LEVELS = {
-    True: {"long horizon": 1, "stability region": 1, "delay margin": 0, "noise tolerance": 1, "filters": 0},
+    True: {"long horizon": 1, "stability region": 1, "delay margin": 0, "noise tolerance": 0, "filters": 0},
     False: {study: 0 for study in QUICK_LADDERS},
 }
 """{whether section 11 runs native FMUs: {study: index into its QUICK_LADDERS entry}}: the quick report's
 resolution of each study, fixed for the kind of FMU.  With native FMUs (the default command's section 11, and
-``--native``'s and ``--fmi 3``'s) the resolutions the quick report took about 3 min with on 2 cores (2026-12-17,
-docs/reproduce.md): long horizon for all six species and two hawkmoth amplitudes, a 5 x 5 hawkmoth stability
-region, the hawkmoth's delay margin to 25 ms, noise tolerance of hawkmoth and bumblebee on 10 variances, a
-2 x 2 hawkmoth filter grid.  With the pythonfmu FMUs (where no C compiler builds the native ones), about 30
-times slower per step, every study at its coarsest."""
+``--native``'s and ``--fmi 3``'s): long horizon for all six species and two hawkmoth amplitudes, a 5 x 5
+hawkmoth stability region, the hawkmoth's delay margin to 25 ms, the hawkmoth's noise tolerance on 5 variances,
+a 2 x 2 hawkmoth filter grid (docs/reproduce.md gives the time of the whole quick report with them).  With the
+pythonfmu FMUs (where no C compiler builds the native ones), about 20 times slower per step, every study at its
+coarsest."""
 
 
 def quick_levels_plan(levels):
@@ -173,8 +173,9 @@ LOOPS = {"es": dict(controller="es"), "es_block": dict(controller="es", delay=0.
 """The kinds of run whose cost :func:`measure_costs` measures: ES on the compiled loop, ES with a function block
 (the Python loop: delays, noise, the lift sensor), PID, and the GA's evaluation of a PID candidate (FMUs kept
 loaded, z alone recorded: ``search.evaluate_batch``)."""
-COST_LENGTHS = {"es": (0.1, 10.0), "es_block": (0.1, 4.0), "pid": (0.05, 2.0), "ga": (0.05, 2.0)}
-"""s: the two run lengths each cost is measured from (50 / 5000, 50 / 2000, 200 / 8000, 200 / 8000 steps)."""
+COST_LENGTHS = {"es": (0.1, 4.0), "es_block": (0.1, 2.0), "pid": (0.05, 1.0), "ga": (0.05, 1.0)}
+"""s: the two run lengths each cost is measured from (50 / 2000, 50 / 1000, 200 / 4000, 200 / 4000 steps: a few
+seconds of the workers' time with the pythonfmu FMUs, before the report starts)."""
 FIXED_IDLE_S = 40.0
 """s: what the plan's run counts do not cover (figures, the reference solves of section 8, the eigenvalues of
 sections 9 and 11.5, opening the grids' stores), measured on quick and full reports on an idle 2-core machine
@@ -257,11 +258,12 @@ def planned_work(quick, plan, budget, kind, study_kind):
         return round(t_end / step)
     es_t = 5.0 if quick else 10.0
     work = [("2", kind, "es", 1, sum(steps(es_t, amplitude_step(species_parameters(n)["f"])) for n in SPECIES),
-             False),
-            ("2", kind, "es", len(SPECIES) * 2, steps(0.3, 2.5e-4), False),  # J = wdot^2: diverges within 0.3 s
-            ("3", kind, "es", 2, steps(10.0, 2e-3), False),
-            ("5", kind, "es", 20, steps(10.0, 2e-3), True), ("5", kind, "pid", 5, steps(20.0, 2.5e-4), True),
-            ("7", kind, "es_block", 6, steps(10.0, 2e-3), False), ("7", kind, "es_block", 1, steps(10.0, 1e-4), False),
+             True),
+            ("2", kind, "es", len(SPECIES) * 2, steps(0.3, 2.5e-4), True),  # J = wdot^2: diverges within 0.3 s
+            ("3", kind, "es", 2, steps(10.0, 2e-3), True),
+            ("5", study_kind, "es", 20, steps(10.0, 2e-3), True),
+            ("5", study_kind, "pid", 5, steps(20.0, 2.5e-4), True),
+            ("7", kind, "es_block", 4, steps(10.0, 2e-3), True), ("7", kind, "es_block", 1, steps(10.0, 1e-4), True),
             ("7", kind, "es_block", 5 * (2 if quick else 4), steps(10.0, 2e-3), True),
             ("10", kind, "es_block", len(WDOT2_READINGS), steps(10.0, 2e-3), True)]
     pid_step = budget["step"] or 2.5e-4
@@ -291,7 +293,6 @@ def planned_work(quick, plan, budget, kind, study_kind):
                                  (-(-filters // 3), steps(beyond.LONG_T_END, beyond.CHECK_STEP)))),
     ):
         work.append((f"11 {label}", study_kind, loop, runs, each, True))
-    work.append(("11 figures", study_kind, "es", len(plan.horizon_species), fine_long, False))
     return work
 
 

@@ -6,6 +6,7 @@ is :func:`markdown_text`'s.
 """
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,9 @@ class Report:
     of the report's co-simulations (:meth:`scenario`); ``study_kind`` that of
     section 11's and the GA's (None: the same), which a quick report with the
     pythonfmu kind runs with the native FMUs (:func:`.planner.study_kind`).
+    ``workers`` (:class:`.runners.WorkerCalls`: ``submit(calls, priority)``
+    -> futures, ``gather(futures)``) carry out :meth:`compute` in parallel;
+    None: one call after the other in this process.
     """
 
     out: Path
@@ -31,10 +35,51 @@ class Report:
     sections: list = field(default_factory=list)
     results: dict = field(default_factory=dict)
     study_kind: FmuKind | None = None
+    workers: object = None
+    _traces: dict = field(default_factory=dict, repr=False)
+    _sent: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
         if self.study_kind is None:
             self.study_kind = self.kind
+
+    def compute(self, calls):
+        """``[function(place, *args) for function, args in calls]``, in order: on the :attr:`workers` at once
+        (those :meth:`prefetch` sent already only collected), else here.  Each ``function`` is a module-level
+        function (it travels by name); ``place`` (:class:`Place`) gives it the FMUs and the FMU pool of where it
+        runs."""
+        calls = [(function, tuple(args)) for function, args in calls]
+        if self.workers is None:
+            return [function(HERE, *args) for function, args in calls]
+        keys = [_call_key(call) for call in calls]
+        missing = [(key, call) for key, call in dict(zip(keys, calls)).items() if key not in self._sent]
+        self._sent.update(zip((key for key, _ in missing), self.workers.submit([c for _, c in missing])))
+        futures = {key: self._sent.pop(key) for key in dict.fromkeys(keys)}
+        return self.workers.gather([futures[key] for key in keys])
+
+    def prefetch(self, calls):
+        """Send ``calls`` (see :meth:`compute`) to the :attr:`workers` now, behind everything sent later: they
+        fill the workers' idle moments (this process drawing figures, a batch's last runs) until a section
+        collects them with :meth:`compute`.  Without workers, nothing: :meth:`compute` runs them when asked."""
+        if self.workers is not None:
+            calls = [(function, tuple(args)) for function, args in calls]
+            self._sent.update(zip(map(_call_key, calls), self.workers.submit(calls, priority=-1)))
+
+    def runs(self, scenarios):
+        """[(RunResult, summary)] of ``scenarios`` (:meth:`compute`: in parallel on the workers), each distinct
+        scenario co-simulated once per report: sections that show the same run share it."""
+        from hoverfmu.cosim.studies.sweep import run_id
+
+        keys = [run_id(s) for s in scenarios]
+        missing = dict(zip(keys, scenarios))
+        missing = {k: s for k, s in missing.items() if k not in self._traces}
+        self._traces.update(zip(missing, self.compute([(co_simulate, (s,)) for s in missing.values()])))
+        return [self._traces[k] for k in keys]
+
+    def run(self, scenario):
+        """(RunResult, summary) of one scenario (:meth:`runs`)."""
+        return self.runs([scenario])[0]
+
 
     def add(self, title, *paragraphs):
         self.sections.append((title, list(paragraphs)))
@@ -43,9 +88,49 @@ class Report:
         """A :class:`Scenario` of the report's FMU kind."""
         return Scenario(native=self.kind.native, fmi=self.kind.fmi, **options)
 
+    def study_scenario(self, **options):
+        """A :class:`Scenario` of the :attr:`study_kind` (the kind of the grids of sections 5, 6 and 11-13)."""
+        return Scenario(native=self.study_kind.native, fmi=self.study_kind.fmi, **options)
+
     def figure(self, name, fig):
         save_figure(fig, self.out / name, dpi=80)
         return f"![{name}]({name})"
+
+
+def _call_key(call):
+    """What identifies a call of :meth:`Report.compute`: its function's name and its arguments' repr (Scenarios,
+    kinds and numbers, whose reprs say all they hold)."""
+    function, args = call
+    return function.__module__, function.__qualname__, repr(args)
+
+
+@dataclass(frozen=True)
+class Place:
+    """Where a function of :meth:`Report.compute` runs: ``fmu_dir(kind)`` the folder of the FMUs of a kind there
+    (None: the build cache) and ``pool`` the SlavePool of FMUs kept loaded there (None: none)."""
+
+    fmu_dir: Callable = lambda kind: None
+    pool: object = None
+
+
+HERE = Place()
+"""This process: the FMUs of the build cache, loaded afresh for each run."""
+
+
+def thinned_run(place, scenario, every):
+    """(summary, (t, z) at every ``every``-th recorded point) of ``scenario`` co-simulated at ``place``: a long
+    run's figure without its whole trace."""
+    result, summary = co_simulate(place, scenario)
+    return summary, (result.column("time")[::every], result.column("z")[::every])
+
+
+def co_simulate(place, scenario):
+    """(RunResult, summary) of ``scenario`` co-simulated at ``place`` (:meth:`Report.runs`)."""
+    from hoverfmu.cosim.hover import api
+
+    if place.pool is None:
+        return api.run(scenario, place.fmu_dir(scenario.kind))
+    return api.run(scenario, place.fmu_dir(scenario.kind), pool=place.pool)
 
 
 def table(header, rows):
@@ -125,9 +210,10 @@ def markdown_text(report, elapsed, quick, budget):
     command = f"hoverfmu reproduce{' --quick' if quick else ''}{options[report.kind]}"
     kind = report.kind.label.replace("native", "native (C)")
     kinds = (f"every co-simulation with the {kind} FMUs" if report.study_kind.native == report.kind.native else
-             f"the co-simulations of sections 2-5 and 7-10 with the {kind} FMUs, the GA's (section 6) and those of "
-             "section 11 with the native (C) FMUs, which compute the same trajectories bit for bit "
-             "(tests/test_native.py) about 30 times faster, so that the quick report stays quick")
+             f"the co-simulations of sections 2-4 and 7-10 with the {kind} FMUs, those of section 5, the GA's "
+             "(section 6) and those of sections 11-13 with the native (C) FMUs, which compute the same "
+             "trajectories bit for bit (tests/test_native.py) about 20 times faster, so that the quick report "
+             "stays quick")
     expected = report.results.get("expected")
     took = f"in {elapsed / 60:.1f} min" + ("" if not expected else
                                             f" (expected before it started: {expected['total_s'] / 60:.1f} min)")

@@ -15,9 +15,9 @@ from .delay_noise import section_delay_noise
 from .eigenvalues import section_eigenvalues
 from .es_vs_pid import section_es_vs_pid
 from .ga_pid import section_ga_pid
-from .light_seeking import section_light_seeking
+from .light_seeking import light_calls, section_light_seeking
 from .open_loop import section_open_loop
-from .pitching import section_pitching
+from .pitching import pitching_calls, section_pitching
 from .planner import quick_levels, report_plan
 from .report import Report
 from .runners import sequential_runner
@@ -28,21 +28,39 @@ from .wdot2 import section_wdot2
 
 
 def _sections(report, runner, tuner, budget, quick, plan):
-    """Every section in the order shown; section 6 only with a ``tuner``."""
-    section_species(report)
-    section_trajectories(report, quick)
-    section_open_loop(report)
-    section_amplitude(report)
-    section_es_vs_pid(report, runner)
+    """Every section in the order shown; section 6 only with a ``tuner``.  The work of sections 12 and 13 goes
+    to the workers first, behind the rest, to fill their idle moments.  Each one's wall time and CPU time
+    (this process's, and the workers' where the runner tells it) go to ``results["section_times_s"]``."""
+    timed = _timer(report.results.setdefault("section_times_s", {}), report.workers and report.workers.cpu_s)
+    report.prefetch(light_calls(report, quick) + pitching_calls(report, quick))  # independent of the rest
+    timed("1 species", section_species, report)
+    timed("2 trajectories", section_trajectories, report, quick)
+    timed("3 open loop", section_open_loop, report)
+    timed("4 amplitude", section_amplitude, report)
+    timed("5 es vs pid", section_es_vs_pid, report, runner)
     if tuner is not None:
-        section_ga_pid(report, runner, tuner, budget)
-    section_delay_noise(report, runner, quick)
-    section_smoothing(report)
-    section_eigenvalues(report)
-    section_wdot2(report, runner)
-    section_beyond(report, runner, plan, quick)
-    section_light_seeking(report, quick)
-    section_pitching(report, quick)
+        timed("6 ga pid", section_ga_pid, report, runner, tuner, budget)
+    timed("7 delay noise", section_delay_noise, report, quick)
+    timed("8 smoothing", section_smoothing, report)
+    timed("9 eigenvalues", section_eigenvalues, report)
+    timed("10 wdot2", section_wdot2, report, runner)
+    timed("11 beyond", section_beyond, report, runner, plan, quick)
+    timed("12 light seeking", section_light_seeking, report, quick)
+    timed("13 pitching", section_pitching, report, quick)
+
+
+def _timer(times, workers_cpu_s=None):
+    """A caller of a section that stores its {"wall": s, "cpu": s of this process, "workers_cpu": s of the
+    workers' (with ``workers_cpu_s()``, their CPU time so far)} as ``times[label]``: the machine is shared, and
+    CPU times say what a section costs whatever the load."""
+    def timed(label, section, *args):
+        wall, cpu = time.perf_counter(), time.process_time()
+        workers = workers_cpu_s() if workers_cpu_s else None
+        section(*args)
+        times[label] = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}
+        if workers_cpu_s:
+            times[label]["workers_cpu"] = workers_cpu_s() - workers
+    return timed
 
 
 @contextmanager
@@ -71,7 +89,8 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
 
     ``runner(scenarios, name) -> summaries`` evaluates the grids (``name``
     labels each; :func:`.runners.dask_runner`: the sweep engine on Dask,
-    resumable); ``tuner(species, w0) -> TuningResult`` is the authors' GA
+    resumable; its ``workers``, when it has them, also run the sections'
+    direct runs in parallel: :meth:`.report.Report.compute`); ``tuner(species, w0) -> TuningResult`` is the authors' GA
     (:func:`.runners.dask_tuner`; None: no section 6), ``budget`` a sentence
     saying how much it was allowed (:func:`.planner.budget_text`).
     ``kind``: the FmuKind of the co-simulations of the report, the runner's
@@ -87,7 +106,8 @@ def reproduce(out, quick=False, runner=sequential_runner, tuner=None, budget="no
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    report = Report(out, kind=FmuKind.named(kind), study_kind=study_kind and FmuKind.named(study_kind))
+    report = Report(out, kind=FmuKind.named(kind), study_kind=study_kind and FmuKind.named(study_kind),
+                    workers=getattr(runner, "workers", None))
     report.results["expected"] = expected
     if plan is None:
         plan, levels = report_plan(quick, report.study_kind), quick_levels(report.study_kind) if quick else None

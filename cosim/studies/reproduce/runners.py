@@ -6,6 +6,7 @@ A runner is ``runner(scenarios, name) -> summaries``, one summary per scenario i
 ``tuner(species, w0) -> TuningResult``.
 """
 
+import time
 from pathlib import Path
 
 from hoverfmu.fmus.kinds import FmuKind
@@ -26,7 +27,9 @@ def dask_runner(client, fmu_hash, store, progress=True):
 
     The grid named ``name`` goes to ``store/<fmu_hash>/<name>``: a rerun
     with the same FMUs skips its finished runs; other FMUs get folders of
-    their own.
+    their own.  ``runner.workers`` (:class:`WorkerCalls`): the report's
+    :meth:`.report.Report.compute` on the same workers (the direct runs,
+    whose traces the figures need, and the sections' other work).
     """
     from hoverfmu.cosim.studies.sweep import execute_runs, run_id
 
@@ -38,7 +41,39 @@ def dask_runner(client, fmu_hash, store, progress=True):
         records = {r["id"]: r for r in report.records}
         return [{**records[i]["summary"], "status": records[i]["status"], "message": records[i]["message"],
                  "failed_at_s": records[i].get("failed_at_s")} for i in ids]
+
+    runner.workers = WorkerCalls(client, fmu_hash)
     return runner
+
+
+class WorkerCalls:
+    """The report's calls (:meth:`.report.Report.compute`) on the Dask workers of ``client``, with the FMUs shipped
+    as ``fmu_hash``: one task per call."""
+
+    def __init__(self, client, fmu_hash):
+        self.client, self.fmu_hash = client, fmu_hash
+
+    def submit(self, calls, priority=0):
+        """Futures of ``calls`` ([(function, args)]), all submitted at once; a lower ``priority`` runs after."""
+        return [self.client.submit(_on_worker, function, self.fmu_hash, args, pure=False, priority=priority)
+                for function, args in calls]
+
+    def gather(self, futures):
+        return self.client.gather(futures)
+
+    def cpu_s(self):
+        """s: the CPU time the workers' processes have used so far, summed."""
+        return sum(self.client.run(time.process_time).values())
+
+
+def _on_worker(function, fmu_hash, args):
+    """On a worker: ``function(place, *args)`` with the FMUs shipped as ``fmu_hash`` and the worker's pool."""
+    from hoverfmu.cosim.studies.dask_runner import worker_fmu_dir
+    from hoverfmu.cosim.studies.sweep import worker_pool
+
+    from .report import Place
+
+    return function(Place(lambda kind: worker_fmu_dir(fmu_hash, kind), worker_pool()), *args)
 
 
 def dask_tuner(client, fmu_hash, budget, kind=FmuKind.PYTHONFMU, checkpoints=None):

@@ -22,18 +22,16 @@ def section_trajectories(report, quick):
     of the hover each; ``results["flap_amplitude_rad"]`` (read by :func:`section_amplitude`) and
     ``results["es_outcomes"]``.  2b, when J = wdot^2 diverges: J = wdot^2 for every species again at
     :data:`WDOT2_CHECK_STEP` (``results["wdot2_at_fine_step"]``)."""
-    from hoverfmu.cosim.hover.api import run
-
     plt = pyplot()
     t_end = 5.0 if quick else 10.0
+    runs = _runs(report, t_end)
     amplitudes, outcomes = {}, {}
     for name in SPECIES:
         f = species_parameters(name)["f"]
         fig, axes = plt.subplots(4, 2, sharex="col", figsize=(9, 7))
         hover, hover_axes = plt.subplots(1, 3, figsize=(10, 2.6))
         for column, objective in enumerate(("z2", "wdot2")):
-            step = amplitude_step(f) if objective == "z2" else None  # None: the ES default
-            result, summary = run(report.scenario(species=name, objective=objective, t_end=t_end, step=step))
+            result, summary = runs[(name, objective)]
             outcomes[(name, objective)] = summary
             if objective == "z2":
                 amplitudes[name] = summary["flap_amplitude_rad"]
@@ -63,8 +61,7 @@ def section_trajectories(report, quick):
     diverged = [f"{n} (t = {s['failed_at_s']:.4g} s)" for (n, o), s in outcomes.items()
                 if o == "wdot2" and s["status"] == "diverged" and s["failed_at_s"] is not None]
     if diverged:
-        fine = {name: run(report.scenario(species=name, objective="wdot2", t_end=t_end, step=WDOT2_CHECK_STEP))[1]
-                for name in SPECIES}
+        fine = {name: runs[(name, "wdot2 fine")][1] for name in SPECIES}
         report.results["wdot2_at_fine_step"] = {n: {"status": s["status"], "failed_at_s": s["failed_at_s"],
                                                     "final_z": s["final_z"]} for n, s in fine.items()}
         report.add("2b. J = wdot^2 as published", "With Table III's a and K = 0.5 the ES loop with J = wdot^2 "
@@ -75,6 +72,18 @@ def section_trajectories(report, quick):
 
 WDOT2_CHECK_STEP = 2.5e-4
 """s: the second step at which section 2b runs J = wdot^2 (8x finer than the default)."""
+
+
+def _runs(report, t_end):
+    """{(species, "z2" | "wdot2" | "wdot2 fine"): (RunResult, summary)}: every run of sections 2 and 2b, at once
+    (:meth:`Report.runs`: in parallel on the workers).  J = z^2 at 40 samples per cycle (section 4 reads its
+    amplitude), J = wdot^2 at the ES default step and at :data:`WDOT2_CHECK_STEP` (what 2b shows when the
+    first diverges; short either way: these runs diverge within 0.3 s)."""
+    steps = {"z2": amplitude_step, "wdot2": lambda f: None, "wdot2 fine": lambda f: WDOT2_CHECK_STEP}
+    keys = [(name, run) for name in SPECIES for run in steps]
+    scenarios = [report.scenario(species=name, objective=run.split()[0], t_end=t_end,
+                                 step=steps[run](species_parameters(name)["f"])) for name, run in keys]
+    return dict(zip(keys, report.runs(scenarios)))
 
 
 def _wdot2_fate(name, summary):
