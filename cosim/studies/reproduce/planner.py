@@ -130,7 +130,7 @@ resolution of each study, fixed for the kind of FMU.  With native FMUs (the defa
 ``--native``'s and ``--fmi 3``'s): long horizon for all six species and two hawkmoth amplitudes, a 5 x 5
 hawkmoth stability region, the hawkmoth's delay margin to 25 ms, the hawkmoth's noise tolerance on 5 variances,
 a 2 x 2 hawkmoth filter grid (docs/reproduce.md gives the time of the whole quick report with them).  With the
-pythonfmu FMUs (where no C compiler builds the native ones), about 20 times slower per step, every study at its
+pythonfmu FMUs (where no C compiler builds the native ones), about 30 times slower per step, every study at its
 coarsest."""
 
 

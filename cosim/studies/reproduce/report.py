@@ -212,7 +212,7 @@ def markdown_text(report, elapsed, quick, budget):
     kinds = (f"every co-simulation with the {kind} FMUs" if report.study_kind.native == report.kind.native else
              f"the co-simulations of sections 2-4 and 7-10 with the {kind} FMUs, those of section 5, the GA's "
              "(section 6) and those of sections 11-13 with the native (C) FMUs, which compute the same "
-             "trajectories bit for bit (tests/test_native.py) about 20 times faster, so that the quick report "
+             "trajectories bit for bit (tests/test_native.py) about 30 times faster, so that the quick report "
              "stays quick")
     expected = report.results.get("expected")
     took = f"in {elapsed / 60:.1f} min" + ("" if not expected else
