@@ -64,6 +64,29 @@ def test_report_shows_sections_in_the_order_added_and_writes_md_html_json(tmp_pa
     assert (tmp_path / "report.html").read_text().startswith("<!DOCTYPE html>")
 
 
+def test_a_report_runs_each_distinct_scenario_once_collecting_what_it_sent_ahead(tmp_path, native_fmu_dir):
+    """Report.runs: a scenario two sections show is co-simulated once; one sent ahead (prefetch, at a lower
+    priority) is collected, not sent again.  A stand-in for the workers runs the calls here."""
+    from hoverfmu.cosim.studies.reproduce.report import Place, co_simulate
+
+    sent, place = [], Place(lambda kind: native_fmu_dir)
+
+    class Workers:
+        def submit(self, calls, priority=0):
+            sent.extend((function.__name__, priority) for function, _ in calls)
+            return [function(place, *args) for function, args in calls]
+
+        def gather(self, futures):
+            return futures
+    report = Report(tmp_path, kind=FmuKind.NATIVE, workers=Workers())
+    first, second = report.scenario(t_end=0.1), report.scenario(t_end=0.1, w0=0.3)
+    report.prefetch([(co_simulate, (second,))])
+    runs = report.runs([first, second, first])
+    assert sent == [("co_simulate", -1), ("co_simulate", 0)]
+    assert runs[0] is runs[2] and report.run(first) is runs[0] and len(sent) == 2
+    assert runs[1][1]["status"] == "ok" and runs[0][1]["final_z"] != runs[1][1]["final_z"]
+
+
 @pytest.fixture(scope="module")
 def es_vs_pid_native(native_fmu_dir, tmp_path_factory):
     """Section 5 and 5b with the native FMUs, every scenario the runner was given recorded."""
