@@ -64,6 +64,29 @@ def test_report_shows_sections_in_the_order_added_and_writes_md_html_json(tmp_pa
     assert (tmp_path / "report.html").read_text().startswith("<!DOCTYPE html>")
 
 
+def test_a_report_runs_each_distinct_scenario_once_collecting_what_it_sent_ahead(tmp_path, native_fmu_dir):
+    """Report.runs: a scenario two sections show is co-simulated once; one sent ahead (prefetch, at a lower
+    priority) is collected, not sent again.  A stand-in for the workers runs the calls here."""
+    from hoverfmu.cosim.studies.reproduce.report import Place, co_simulate
+
+    sent, place = [], Place(lambda kind: native_fmu_dir)
+
+    class Workers:
+        def submit(self, calls, priority=0):
+            sent.extend((function.__name__, priority) for function, _ in calls)
+            return [function(place, *args) for function, args in calls]
+
+        def gather(self, futures):
+            return futures
+    report = Report(tmp_path, kind=FmuKind.NATIVE, workers=Workers())
+    first, second = report.scenario(t_end=0.1), report.scenario(t_end=0.1, w0=0.3)
+    report.prefetch([(co_simulate, (second,))])
+    runs = report.runs([first, second, first])
+    assert sent == [("co_simulate", -1), ("co_simulate", 0)]
+    assert runs[0] is runs[2] and report.run(first) is runs[0] and len(sent) == 2
+    assert runs[1][1]["status"] == "ok" and runs[0][1]["final_z"] != runs[1][1]["final_z"]
+
+
 @pytest.fixture(scope="module")
 def es_vs_pid_native(native_fmu_dir, tmp_path_factory):
     """Section 5 and 5b with the native FMUs, every scenario the runner was given recorded."""
@@ -172,8 +195,8 @@ def test_expected_duration_counts_the_plans_runs():
     assert expected["total_s"] == pytest.approx(7.0 + sum(expected["sections"].values()), rel=1e-12)
     region = [w for w in work if w[0] == "11 stable_region" and w[3] == 5 * 5]  # the 5 x 5 hawkmoth region
     assert len(region) == 1 and region[0][1] == "native" and region[0][4] == 100_000  # 100 s at 1 ms, native
-    assert {w[1] for w in work if w[0].startswith(("6", "11"))} == {"native"}  # the study kind
-    assert {w[1] for w in work if not w[0].startswith(("6", "11"))} == {"pythonfmu"}  # the report's kind
+    assert {w[1] for w in work if w[0].startswith(("5", "6", "11"))} == {"native"}  # the study kind
+    assert {w[1] for w in work if not w[0].startswith(("5", "6", "11"))} == {"pythonfmu"}  # the report's kind
 
 
 @pytest.mark.parametrize("quick", [True, False])
@@ -247,7 +270,7 @@ def test_a_quick_report_runs_section_11_with_the_native_fmus_and_says_so(tmp_pat
     record_sections(monkeypatch, seen)
     reproduce(tmp_path, quick=True, kind=FmuKind.PYTHONFMU, study_kind=FmuKind.NATIVE)
     text = (tmp_path / "report.md").read_text()
-    assert "the GA's (section 6) and those of section 11 with the native (C) FMUs" in text
+    assert "those of section 5, the GA's (section 6) and those of sections 11-13 with the native (C) FMUs" in text
     assert json.loads((tmp_path / "results.json").read_text())["study_native"] is True
 
 
