@@ -8,10 +8,13 @@
    time, and each adaptive run's steps, error and wall time as ratios of the fixed run's.  Targets: an adaptive
    run with an error no larger than the fixed run's, at most a third of its communication steps and less wall
    time; error / tolerance within [0.1, 10] for every tolerance.
-2. Two coupled Oscillators (tests/third_party's C FMU, compiled now; FMI 2.0, first order in its step: 8
-   semi-implicit Euler substeps), each driven by the other's x, against the exact solution of the linear system
-   (a matrix exponential): the fixed step and the adaptive runs the same way, with the extrapolation estimate
-   (20 s, which sees the inputs only) and the doubling estimate (--doubling-t-end: it repeats steps from the
+2. Two coupled Oscillators (tests/third_party's C FMU, compiled now; FMI 2.0), each driven by the other's x,
+   against the exact solution of the linear system (a matrix exponential): the fixed step and the adaptive
+   runs the same way and with the same targets.  First with RK4 substeps of at most 1 ms inside the FMU, an
+   accuracy that does not depend on the communication step (as an exporter's fixed internal step or solver
+   tolerance), with the extrapolation estimate over 20 s; then as an FMU first order in its communication step
+   (8 semi-implicit Euler substeps), with the extrapolation estimate (20 s, which sees the inputs only: the
+   error does not follow the tolerance) and the doubling estimate (--doubling-t-end: it repeats steps from the
    FMU's saved state, so it sees the FMU's own integration error; its steps grow as 1 / tolerance).
 
 With --smoke: 0.2 s of each (the doubling Oscillators 0.25 s), one tolerance: that it runs, not what it finds.
@@ -28,13 +31,11 @@ from pathlib import Path
 
 import numpy as np
 from common import add_fmu_dir_option, load_average, machine
-from scipy.linalg import expm
 
 from hoverfmu.cosim.hover.api import reference, run
 from hoverfmu.cosim.hover.scenario import Scenario
 from hoverfmu.cosim.master.execution import simulate
 from hoverfmu.cosim.master.step_control import StepControl
-from hoverfmu.cosim.master.system import Component, Connection, SystemDescription
 from hoverfmu.fmus.kinds import FmuKind
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,7 +45,6 @@ HEADLINE_TOLERANCES = (3e-3, 1e-3)
 """The insect loop's runs over --t-end against the fixed 1e-4 s run."""
 TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6)
 """The error-per-tolerance runs, over --sweep-t-end (1e-6 takes about 14 s of loop per simulated second)."""
-OSCILLATORS = dict(left={"k": 4.0, "c": 0.125, "x0": 1.0, "v0": 0.0}, right={"k": 9.0, "c": 0.0, "x0": 0.0, "v0": -0.5})
 
 
 def relative_error(z, z_ref):
@@ -78,41 +78,26 @@ def insect_rows(kind, fmu_dir, t_end, tolerances, doubling_tolerance):
     return rows
 
 
-def oscillator_system():
-    return SystemDescription(
-        components=(Component("left", "Oscillator", OSCILLATORS["left"]),
-                    Component("right", "Oscillator", OSCILLATORS["right"])),
-        connections=(Connection("left.x", "right.F"), Connection("right.x", "left.F")),
-        observed={"x_left": "left.x", "x_right": "right.x"})
+def oscillator_rows(fmu, t_end, tolerances, estimate="extrapolation", substep=0.0):
+    """[(label, steps, rejected, smallest, largest, error, wall s, tolerance)] of the two Oscillators (their
+    ``substep``: tests/third_party/oscillators.py): the fixed grid / 64 step, then the adaptive runs with ``estimate``
+    (recorded on the grid of 1/64 s)."""
+    import third_party.oscillators as oscillators
 
-
-def oscillator_exact(times):
-    """x_left, x_right of m x'' = F - k x - c x' (m = 1), F the other's x, by the matrix exponential."""
-    left, right = OSCILLATORS["left"], OSCILLATORS["right"]
-    a = np.array([[0, 1, 0, 0], [-left["k"], -left["c"], 1, 0], [0, 0, 0, 1], [1, 0, -right["k"], -right["c"]]])
-    y0 = np.array([left["x0"], left["v0"], right["x0"], right["v0"]])
-    states = np.array([expm(a * t) @ y0 for t in times])
-    return states[:, 0], states[:, 2]
-
-
-def oscillator_rows(fmu, t_end, tolerances, estimate="extrapolation"):
-    """[(label, steps, rejected, smallest, largest, error, wall s, tolerance)] of the two Oscillators: the fixed
-    grid / 64 step, then the adaptive runs with ``estimate`` (recorded on the grid of 1/64 s)."""
     paths = {"Oscillator": fmu}
     grid = 1 / 64
-    times = np.arange(int(round(t_end / grid)) + 1) * grid
-    x_left, x_right = oscillator_exact(times)
+    exact = oscillators.exact(np.arange(int(round(t_end / grid)) + 1) * grid)
 
     def error(result):
-        return max(relative_error(result.column("x_left"), x_left), relative_error(result.column("x_right"), x_right))
+        return oscillators.relative_error(result, exact)
 
     rows = []
     fixed_step = grid / 64
-    fixed = simulate(oscillator_system(), paths, fixed_step, t_end, 64)
+    fixed = simulate(oscillators.system(substep), paths, fixed_step, t_end, 64)
     rows.append((f"fixed {fixed_step:g} s", fixed.steps, 0, fixed_step, fixed_step, error(fixed), fixed.wall_time_s,
                  None))
     for tol in tolerances:
-        result = simulate(oscillator_system(), paths, grid, t_end, 1, control=StepControl(tol, estimate))
+        result = simulate(oscillators.system(substep), paths, grid, t_end, 1, control=StepControl(tol, estimate))
         stats = result.step_control
         rows.append((f"{estimate} tol {tol:g}", stats["communication_steps"], stats["rejected_steps"],
                      stats["smallest_step_s"], stats["largest_step_s"], error(result), result.wall_time_s, tol))
@@ -175,20 +160,23 @@ def main():
     targets(rows)
     sys.path.insert(0, str(REPO / "tests"))
     import third_party
+    from third_party.oscillators import RK4_SUBSTEP
 
     why = third_party.missing_compiler()
     if why:
         print(f"\ntwo coupled Oscillators skipped: {why}")
     else:
-        title = ("two coupled Oscillators (tests/third_party, C, FMI 2.0), {:g} s, max relative error of x against "
-                 "the exact solution, {} estimate")
+        title = ("two coupled Oscillators (tests/third_party, C, FMI 2.0, {}), {:g} s, max relative error of x "
+                 "against the exact solution, {} estimate")
+        solvers = {RK4_SUBSTEP: f"RK4 substeps of at most {RK4_SUBSTEP:g} s", 0.0: "8 Euler substeps per step"}
         with tempfile.TemporaryDirectory() as scratch:
             fmu = third_party.build_c_fmu("Oscillator", Path(scratch))
-            for estimate, span in (("extrapolation", 2.0 if args.smoke else 20.0),
-                                   ("doubling", 0.25 if args.smoke else args.doubling_t_end)):
+            for substep, estimate, span in ((RK4_SUBSTEP, "extrapolation", 2.0 if args.smoke else 20.0),
+                                            (0.0, "extrapolation", 2.0 if args.smoke else 20.0),
+                                            (0.0, "doubling", 0.25 if args.smoke else args.doubling_t_end)):
                 rows = oscillator_rows(fmu, span, (3e-3, *tolerances) if estimate == "extrapolation" else tolerances,
-                                       estimate)
-                print_rows(title.format(span, estimate), rows)
+                                       estimate, substep)
+                print_rows(title.format(solvers[substep], span, estimate), rows)
                 targets(rows, estimate)
     print(f"\n{time.perf_counter() - started:.1f} s in all")
 

@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -52,6 +53,12 @@ def _private_cache(tmp_path_factory):
     cache = run_root(tmp_path_factory) / "cache"
     cache.mkdir(exist_ok=True)
     os.environ["HOVERFMU_CACHE"] = str(cache)
+    # the temporary folders of this process and its children (the FMUs' unpacked copies) inside the run's: a
+    # process the tests kill leaves its copies there, for pytest to clean, not in the system's /tmp
+    scratch = run_root(tmp_path_factory) / "scratch"
+    scratch.mkdir(exist_ok=True)
+    os.environ["TMPDIR"] = str(scratch)
+    tempfile.tempdir = None  # tempfile reads TMPDIR again
     os.environ["SOURCE_DATE_EPOCH"] = SOURCE_DATE_EPOCH
 
 

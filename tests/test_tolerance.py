@@ -105,3 +105,28 @@ def test_doubling_on_an_fmu_without_state_is_refused_before_it_runs(tmp_path):
         simulate(system, paths, 0.01, 0.1, control=StepControl(1e-4, "doubling"))
     result = simulate(system, paths, 0.01, 1.0, control=StepControl(1e-4))  # the extrapolation estimate runs
     assert result.status == "ok" and result.step_control["communication_steps"] > 100
+
+
+def test_oscillators_with_an_internal_solver_follow_the_tolerance_in_fewer_steps(tmp_path):
+    """Two Oscillators whose accuracy does not depend on the communication step (RK4 substeps of at most 1 ms,
+    as an exporter's fixed internal step), each driven by the other's x: against the exact solution of the
+    linear system, the extrapolation estimate's error stays within [0.1, 10] x the tolerance (the target) at
+    1e-4 and 1e-6, and at 1e-4 it is below the fixed 2^-12 s run's with under a third of its steps
+    (benchmarks/bench_tolerance.py over 20 s: 0.06 of the steps, 0.1 of the error; error / tolerance 0.38 and
+    0.43)."""
+    import third_party
+    from third_party import oscillators
+
+    why = third_party.missing_compiler()
+    if why:
+        pytest.skip(why)
+    paths = {"Oscillator": third_party.build_c_fmu("Oscillator", tmp_path)}
+    grid, t_end = 1 / 64, 5.0
+    exact = oscillators.exact(np.arange(int(t_end / grid) + 1) * grid)
+    system = oscillators.system(oscillators.RK4_SUBSTEP)
+    fixed = simulate(system, paths, grid / 64, t_end, 64)
+    runs = {tol: simulate(system, paths, grid, t_end, 1, control=StepControl(tol)) for tol in (1e-4, 1e-6)}
+    for tol, result in runs.items():
+        assert 0.1 <= oscillators.relative_error(result, exact) / tol <= 10, (tol, oscillators.relative_error(result, exact))
+    assert oscillators.relative_error(runs[1e-4], exact) < oscillators.relative_error(fixed, exact)
+    assert 3 * runs[1e-4].step_control["communication_steps"] < fixed.steps
