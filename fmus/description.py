@@ -134,6 +134,19 @@ class Interface:
             initial[self.index[f"der({state.name})"]] = self.initial_dependencies(state)
         return dict(sorted(initial.items()))
 
+    def derivative_order(self, var):
+        """What ``var.derivatives`` declares, for this kind: the pythonfmu kind gives no derivatives (pythonfmu has
+        no API for fmi2SetRealInputDerivatives nor fmi2GetRealOutputDerivatives)."""
+        return var.derivatives if self.kind == "native" and var.causality in ("input", "output") else 0
+
+    def max_output_derivative_order(self):
+        """maxOutputDerivativeOrder: the highest order any output gives."""
+        return max((self.derivative_order(v) for v in self.outputs()), default=0)
+
+    def can_interpolate_inputs(self):
+        """canInterpolateInputs (FMI 2.0): some input follows its derivative over the step."""
+        return any(self.derivative_order(v) for v, _ in self.variables if v.causality == "input")
+
     def units(self, with_time=False):
         """The units the variables use (and ``s`` for FMI 3.0's time), sorted."""
         return sorted({v.unit for v, _ in self.variables if v.unit} | ({"s"} if with_time else set()))
@@ -221,7 +234,9 @@ def _interface_element(root, tag, interface, source_files):
                   "providesDirectionalDerivative": "false"}
     if tag == "CoSimulation":
         attributes.update(needsExecutionTool="false", canHandleVariableCommunicationStepSize="true",
-                          canInterpolateInputs="false", canBeInstantiatedOnlyOncePerProcess="false")
+                          canInterpolateInputs=xml_value(interface.can_interpolate_inputs()),
+                          maxOutputDerivativeOrder=str(interface.max_output_derivative_order()),
+                          canBeInstantiatedOnlyOncePerProcess="false")
     else:
         attributes.update(completedIntegratorStepNotNeeded="true", canBeInstantiatedOnlyOncePerProcess="false")
     element = ElementTree.SubElement(root, tag, attributes)
@@ -308,7 +323,8 @@ CAPABILITIES3 = {
 def _interface_element3(root, tag, interface):
     attributes = {"modelIdentifier": interface.name, **CAPABILITIES3}
     if tag == "CoSimulation":
-        attributes.update(canHandleVariableCommunicationStepSize="true", maxOutputDerivativeOrder="0",
+        attributes.update(canHandleVariableCommunicationStepSize="true",
+                          maxOutputDerivativeOrder=str(interface.max_output_derivative_order()),
                           providesIntermediateUpdate="false", mightReturnEarlyFromDoStep="false",
                           canReturnEarlyAfterIntermediateUpdate="false", hasEventMode="false")
     else:

@@ -71,7 +71,8 @@ def source(interface, guid):
         start = 0.0 if kind == "String" else float(var.start)
         start_string = _c_string(var.start) if kind == "String" else "NULL"
         rows.append(f"    {{ {_c_string(var.name)}, {_c_string(var.unit or '')}, {_TYPES[kind]}, "
-                    f"{_CAUSALITIES[var.causality]}, {check}, {choices}, {_c_number(start)}, {start_string} }},")
+                    f"{_CAUSALITIES[var.causality]}, {check}, {choices}, {_c_number(start)}, {start_string}, "
+                    f"{interface.derivative_order(var)} }},")
     lines += ["", "static const HvVariable variables[HV_N_VARIABLES] = {", *rows, "};", ""]
     states = [interface.vr(name) for name in interface.state_names()]
     derivatives = [interface.vr(name) for name in interface.derivative_names()]

@@ -108,6 +108,17 @@ HV_INTERNAL HvStatus hv_get(void *handle, const char *function, int allowed, HvT
 HV_INTERNAL HvStatus hv_set(void *handle, const char *function, int allowed, HvType type,
                             const HvValueReference vr[], size_t nvr, const void *values, size_t n_values);
 
+/* Co-Simulation's input derivatives (FMI 2.0's fmi2SetRealInputDerivatives) and output derivatives
+   (fmi2GetRealOutputDerivatives, fmi3GetOutputDerivatives: n_values as for hv_get), checked against the
+   table's derivative_order (front.h); a model that declares none refuses every non-empty call as "not
+   provided". */
+HV_INTERNAL HvStatus hv_set_input_derivatives(void *handle, const char *function, int allowed,
+                                              const HvValueReference vr[], size_t nvr, const HvInteger order[],
+                                              const double value[]);
+HV_INTERNAL HvStatus hv_get_output_derivatives(void *handle, const char *function, int allowed,
+                                               const HvValueReference vr[], size_t nvr, const HvInteger order[],
+                                               double value[], size_t n_values);
+
 /* FMU states */
 HV_INTERNAL HvStatus hv_get_fmu_state(void *handle, const char *function, int allowed, void **state);
 HV_INTERNAL HvStatus hv_set_fmu_state(void *handle, const char *function, int allowed, void *state);

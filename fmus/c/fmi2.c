@@ -328,21 +328,17 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
-    BEGIN("fmi2SetRealInputDerivatives", HV_INSTANTIATED | HV_INITIALIZATION_MODE | HV_STEP_COMPLETE, HV_CS_ONLY);
-    (void)vr; (void)order; (void)value;
-    if (nvr == 0)
-        return fmi2OK;
-    return (fmi2Status)hv_refuse(s, "fmi2SetRealInputDerivatives", "not provided (canInterpolateInputs is false)");
+    return (fmi2Status)hv_set_input_derivatives(c, "fmi2SetRealInputDerivatives",
+                                                HV_INSTANTIATED | HV_INITIALIZATION_MODE | HV_STEP_COMPLETE, vr, nvr,
+                                                order, value);
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
-    BEGIN("fmi2GetRealOutputDerivatives", HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR_STATE, HV_CS_ONLY);
-    (void)vr; (void)order; (void)value;
-    if (nvr == 0)
-        return fmi2OK;
-    return (fmi2Status)hv_refuse(s, "fmi2GetRealOutputDerivatives", "not provided (maxOutputDerivativeOrder is 0)");
+    return (fmi2Status)hv_get_output_derivatives(c, "fmi2GetRealOutputDerivatives",
+                                                 HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR_STATE, vr, nvr, order,
+                                                 value, nvr);
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,

@@ -686,11 +686,9 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
                                     size_t nValues)
 {
-    BEGIN("fmi3GetOutputDerivatives", HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR_STATE, HV_CS_ONLY);
-    (void)valueReferences; (void)orders; (void)values; (void)nValues;
-    if (nValueReferences == 0)
-        return fmi3OK;
-    return (fmi3Status)hv_refuse(s, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder is 0)");
+    return (fmi3Status)hv_get_output_derivatives(instance, "fmi3GetOutputDerivatives",
+                                                 HV_STEP_COMPLETE | HV_TERMINATED | HV_ERROR_STATE, valueReferences,
+                                                 nValueReferences, (const HvInteger *)orders, values, nValues);
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,

@@ -61,6 +61,9 @@ typedef struct {
     const char *const *choices;     /* HV_CHECK_CHOICE: NULL-terminated */
     double start;                   /* Real, Integer and Boolean start values */
     const char *start_string;       /* String start value, else NULL */
+    int derivative_order;           /* Co-Simulation: an output's highest time derivative the back end gives;
+                                       an input's 1 when the back end follows its derivative over a step (Var's
+                                       derivatives in fmus/common/variables.py; 0 for the pythonfmu kind) */
 } HvVariable;
 
 typedef struct {
@@ -131,6 +134,12 @@ typedef struct {
     /* FMI 3.0's Initialization Mode: compute the initial values (outputs, states, derivatives) from the
        parameters and inputs set so far, so that getters return them (NULL: getters return what is stored) */
     HvStatus (*initial_values)(void *model);
+    /* Co-Simulation's derivatives, for value references whose derivative_order allows them (NULL in a back end
+       whose table declares none): the first derivatives of Real inputs for the next step only (FMI 2.0
+       section 4.2.1), and the order[k]-th time derivative of output vr[k] at the current communication point */
+    HvStatus (*set_input_derivatives)(void *model, const HvValueReference vr[], size_t nvr, const double value[]);
+    HvStatus (*get_output_derivatives)(void *model, const HvValueReference vr[], size_t nvr, const HvInteger order[],
+                                       double value[]);
 } HvBackend;
 
 HV_INTERNAL extern const HvBackend hv_backend; /* native.c or pythonfmu_backend.c */

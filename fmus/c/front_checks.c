@@ -57,7 +57,7 @@ static const char *causality_name(HvCausality causality)
 }
 
 /* FMI 3.0's independent variable, value reference n_variables (front.h). */
-static const HvVariable time_variable = { "time", "s", HV_REAL, HV_LOCAL, HV_CHECK_NONE, NULL, 0.0, NULL };
+static const HvVariable time_variable = { "time", "s", HV_REAL, HV_LOCAL, HV_CHECK_NONE, NULL, 0.0, NULL, 0 };
 
 static int is_time(const HvInstance *s, HvValueReference vr)
 {
@@ -291,6 +291,105 @@ HvStatus hv_set(void *c, const char *function, int allowed, HvType type, const H
         return hv_finish(s, status);
     }
     return hv_finish(s, hv_backend.set(s->model, type, vr, nvr, values));
+}
+
+/* ---- input and output derivatives (Co-Simulation) ------------------------------ */
+
+/* Whether any variable of causality has derivatives (canInterpolateInputs, maxOutputDerivativeOrder > 0). */
+static int declares_derivatives(HvCausality causality)
+{
+    size_t k;
+
+    for (k = 0; k < hv_model_info.n_variables; k++)
+        if (hv_model_info.variables[k].causality == causality && hv_model_info.variables[k].derivative_order > 0)
+            return 1;
+    return 0;
+}
+
+/* Why the order-th derivative of vr (a Real of causality) cannot be given or set, or 0. */
+static int derivative_refused(const HvInstance *s, HvValueReference vr, HvCausality causality, HvInteger order,
+                              char *why, size_t size)
+{
+    const HvVariable *v = variable_of(s, vr, HV_REAL, why, size);
+
+    if (v == NULL)
+        return 1;
+    if (v->causality != causality) {
+        snprintf(why, size, "%s is %s, not %s", v->name, causality_name(v->causality), causality_name(causality));
+        return 1;
+    }
+    if (v->derivative_order == 0) {
+        snprintf(why, size, causality == HV_INPUT ? "%s is held over a step: its derivative cannot be used"
+                                                  : "%s has no time derivative the model knows", v->name);
+        return 1;
+    }
+    if (order < 1 || order > v->derivative_order) {
+        if (v->derivative_order == 1)
+            snprintf(why, size, "order %d for %s: only its first derivative is %s", (int)order, v->name,
+                     causality == HV_INPUT ? "used" : "known");
+        else
+            snprintf(why, size, "order %d for %s is not one of 1 to %d", (int)order, v->name, v->derivative_order);
+        return 1;
+    }
+    return 0;
+}
+
+/* The arrays of a derivative call: NULL only when empty. */
+static int derivative_arrays_ok(HvInstance *s, const char *function, const void *vr, size_t nvr, const void *order,
+                                const void *values, HvStatus *status)
+{
+    const char *missing = vr == NULL ? s->api->vr_name : order == NULL ? (s->api->version == 2 ? "order" : "orders")
+                          : values == NULL ? s->api->values_name : NULL;
+
+    if (missing == NULL)
+        return 1;
+    *status = hv_refuse(s, function, "%s is NULL with %s = %lu", missing, s->api->nvr_name, (unsigned long)nvr);
+    return 0;
+}
+
+HvStatus hv_set_input_derivatives(void *c, const char *function, int allowed, const HvValueReference vr[],
+                                  size_t nvr, const HvInteger order[], const double value[])
+{
+    char why[400], number[40];
+    size_t i;
+    HvStatus status;
+    BEGIN(function, allowed, HV_CS_ONLY);
+    if (nvr == 0)
+        return HV_OK;
+    if (!declares_derivatives(HV_INPUT) || hv_backend.set_input_derivatives == NULL)
+        return hv_refuse(s, function, "not provided (canInterpolateInputs is false)");
+    if (!derivative_arrays_ok(s, function, vr, nvr, order, value, &status))
+        return status;
+    for (i = 0; i < nvr; i++) { /* all checked before any is set */
+        if (derivative_refused(s, vr[i], HV_INPUT, order[i], why, sizeof why))
+            return hv_refuse(s, function, "%s", why);
+        if (!hv_finite_number(value[i]))
+            return hv_refuse(s, function, "the derivative of %s = %s is not finite",
+                             hv_model_info.variables[vr[i]].name, hv_short_real(value[i], number, sizeof number));
+    }
+    return hv_finish(s, hv_backend.set_input_derivatives(s->model, vr, nvr, value));
+}
+
+HvStatus hv_get_output_derivatives(void *c, const char *function, int allowed, const HvValueReference vr[],
+                                   size_t nvr, const HvInteger order[], double value[], size_t n_values)
+{
+    char why[400];
+    size_t i;
+    HvStatus status;
+    BEGIN(function, allowed, HV_CS_ONLY);
+    if (nvr == 0 && n_values == 0)
+        return HV_OK;
+    if (!declares_derivatives(HV_OUTPUT) || hv_backend.get_output_derivatives == NULL)
+        return hv_refuse(s, function, "not provided (maxOutputDerivativeOrder is 0)");
+    if (n_values != nvr)
+        return hv_refuse(s, function, "nValues = %lu, but the %lu value references are of scalars (%lu values)",
+                         (unsigned long)n_values, (unsigned long)nvr, (unsigned long)nvr);
+    if (!derivative_arrays_ok(s, function, vr, nvr, order, value, &status))
+        return status;
+    for (i = 0; i < nvr; i++)
+        if (derivative_refused(s, vr[i], HV_OUTPUT, order[i], why, sizeof why))
+            return hv_refuse(s, function, "%s", why);
+    return hv_finish(s, hv_backend.get_output_derivatives(s->model, vr, nvr, order, value));
 }
 
 /* ---- instance names and tokens ------------------------------------------------ */

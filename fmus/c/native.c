@@ -47,6 +47,7 @@ static int load_starts(HvNative *m)
         if (v->type == HV_STRING && (m->s[k] = copy_string(v->start_string)) == NULL)
             return 0;
     }
+    memset(m->input_rate, 0, sizeof m->input_rate);
     m->time = 0.0;
     m->initialized = 0;
     m->samples.start = m->samples.length = 0;
@@ -308,6 +309,7 @@ static HvStatus do_step(void *model, double t, double h, int keep_on_failure)
     if (keep_on_failure)
         remember(m);
     status = hv_model_step(m, t, h);
+    memset(m->input_rate, 0, sizeof m->input_rate); /* set for this step only (FMI 2.0 section 4.2.1) */
     if (status == HV_OK) {
         m->time = t + h;
         status = check_states(m);
@@ -317,6 +319,37 @@ static HvStatus do_step(void *model, double t, double h, int keep_on_failure)
     if (status != HV_OK && keep_on_failure)
         undo(m);
     return status;
+}
+
+/* ---- Co-Simulation's input and output derivatives ------------------------------------ */
+
+static HvStatus set_input_derivatives(void *model, const HvValueReference vr[], size_t nvr, const double value[])
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < nvr; k++)
+        m->input_rate[vr[k]] = value[k];
+    return HV_OK;
+}
+
+static HvStatus get_output_derivatives(void *model, const HvValueReference vr[], size_t nvr, const HvInteger order[],
+                                       double value[])
+{
+    HvNative *m = (HvNative *)model;
+    size_t k;
+
+    for (k = 0; k < nvr; k++) {
+        HvStatus status = hv_model_output_derivative(m, vr[k], order[k], &value[k]);
+        char number[40];
+        if (status != HV_OK)
+            return status;
+        if (!hv_finite(value[k]))
+            return hv_log_error(m->front, "%s: the derivative of order %d of %s = %s is not finite at t = %.9g s",
+                                hv_function(m->front), (int)order[k], hv_model_info.variables[vr[k]].name,
+                                hv_short_real(value[k], number, sizeof number), m->time);
+    }
+    return HV_OK;
 }
 
 /* FMI 3.0's Initialization Mode: what the end of the initialization will compute, from the parameters
@@ -560,5 +593,5 @@ static HvStatus get_derivatives(void *model, double dx[])
 const HvBackend hv_backend = {
     instantiate, free_instance, setup_experiment, enter_initialization, exit_initialization, terminate, reset,
     get, set, do_step, save, restore, discard, serialize, deserialize,
-    set_time, set_states, get_states, get_derivatives, initial_values,
+    set_time, set_states, get_states, get_derivatives, initial_values, set_input_derivatives, get_output_derivatives,
 };

@@ -31,6 +31,8 @@ typedef struct {
     HvInstance *front;
     HvInterface type;       /* HV_MODEL_EXCHANGE or HV_CO_SIMULATION */
     double r[HV_N_VARIABLES];
+    double input_rate[HV_N_VARIABLES]; /* an input's derivative for the next step (fmi2SetRealInputDerivatives),
+                                          0 after every step: not part of the FMU state */
     HvInteger i[HV_N_VARIABLES];
     HvBoolean b[HV_N_VARIABLES];
     char *s[HV_N_VARIABLES];
@@ -42,6 +44,7 @@ typedef struct {
 } HvNative;
 
 #define REAL(m, name) ((m)->r[VR_##name])
+#define INPUT_RATE(m, name) ((m)->input_rate[VR_##name])
 #define INTEGER(m, name) ((m)->i[VR_##name])
 #define BOOLEAN(m, name) ((m)->b[VR_##name])
 #define STRING(m, name) ((m)->s[VR_##name])
@@ -57,6 +60,10 @@ HV_INTERNAL HvStatus hv_model_step(HvNative *m, double t, double h);
 HV_INTERNAL HvStatus hv_model_outputs(HvNative *m);
 /* Model Exchange: the derivatives of the states (hv_model_info.states) at m->time. */
 HV_INTERNAL void hv_model_derivatives(HvNative *m, double dx[]);
+/* Co-Simulation: the order-th time derivative of output vr at m->time into *value, for the outputs and orders
+   the table declares (Var's derivatives; the front refuses any other); a model that declares none returns
+   an error. */
+HV_INTERNAL HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value);
 
 /* ---- services of native.c for the models ----------------------------------- */
 

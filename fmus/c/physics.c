@@ -46,6 +46,7 @@ void hv_integrate_plant(double state[4], double t, double h, const HvActuation *
     const double offset = u->tau + u->bias, s_amp = u->amp_sin, c_amp = u->amp_cos, omega = u->omega;
     const double hs = h / n, half = 0.5 * hs;
     double z = state[0], phi = state[1], w = state[2], pd = state[3];
+    const double rate = u->tau_rate;
     double f0 = offset + s_amp * sin(omega * t) + c_amp * cos(omega * t);
     long i, count = (long)n;
 
@@ -55,6 +56,10 @@ void hv_integrate_plant(double state[4], double t, double h, const HvActuation *
         double f1 = offset + s_amp * sin(omega * (ti + hs)) + c_amp * cos(omega * (ti + hs));
         double a1, b1, a2, b2, a3, b3, a4, b4, w2, p2, w3, p3, w4, p4, sixth;
 
+        if (rate != 0.0) { /* tau linear over the step; without a rate not even + 0.0 (bits as before) */
+            fm += rate * (ti + half - t);
+            f1 += rate * (ti + hs - t);
+        }
         hv_plant_accelerations(w, pd, f0, k, g, smooth_n, &a1, &b1);
         w2 = w + half * a1;
         p2 = pd + half * b1;

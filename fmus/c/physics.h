@@ -20,6 +20,8 @@ typedef struct {
 
 typedef struct {
     double tau, bias, amp_sin, amp_cos, omega; /* tau + bias + amp_sin*sin(omega t) + amp_cos*cos(omega t) */
+    double tau_rate; /* hv_integrate_plant: tau + tau_rate * (t - t0) over a step from t0 (the input's derivative
+                        set by fmi2SetRealInputDerivatives); 0 holds tau, with the same operations as without it */
 } HvActuation;
 
 HV_INTERNAL double hv_abs_rate(double phi_dot, double smooth_n);

@@ -437,5 +437,5 @@ static HvStatus deserialize(void *model, const unsigned char *bytes, size_t size
 const HvBackend hv_backend = {
     instantiate, free_instance, setup_experiment, enter_initialization, exit_initialization, terminate, reset,
     get, set, do_step, save, restore, discard, serialize, deserialize,
-    NULL, NULL, NULL, NULL, NULL,
+    NULL, NULL, NULL, NULL, NULL, NULL, NULL, /* no derivatives: pythonfmu has no API for them */
 };

@@ -48,6 +48,8 @@ DISPLAY_UNITS = {
 }
 
 CAUSALITIES = ("parameter", "input", "output", "local")
+MAX_OUTPUT_DERIVATIVE_ORDER = 2
+"""The highest output derivative order a model may declare (the front's buffers; FMI allows any)."""
 CHECKS = ("> 0", ">= 0")
 DBL_MAX = 1.7976931348623157e308
 DBL_MIN = 2.2250738585072014e-308
@@ -75,6 +77,12 @@ class Var(NamedTuple):
     states, that the output depends on at the same instant (the model
     description's ModelStructure).  An output that depends on no input
     cannot close an algebraic loop.
+
+    ``derivatives`` (the native kind's Co-Simulation; the pythonfmu kind gives none): for an output the highest
+    order of its time derivative the model knows exactly at a communication point
+    (fmi2GetRealOutputDerivatives, fmi3GetOutputDerivatives; at most :data:`MAX_OUTPUT_DERIVATIVE_ORDER`);
+    for an input 1 when the model's step follows u(t0) + du * (t - t0), du given by
+    fmi2SetRealInputDerivatives (canInterpolateInputs).  0: none.
     """
 
     name: str
@@ -84,6 +92,7 @@ class Var(NamedTuple):
     description: str
     check: object = None
     depends: tuple = ()
+    derivatives: int = 0
 
 
 class State(NamedTuple):
@@ -219,6 +228,10 @@ def check_table(variables, states=()):
                 raise ValueError(f"{var.name} depends on {name!r}, which is neither an input nor a state")
         if var.depends and var.causality != "output":
             raise ValueError(f"{var.name}: only outputs declare dependencies")
+        highest = {"output": MAX_OUTPUT_DERIVATIVE_ORDER, "input": 1}.get(var.causality, 0)
+        if var.derivatives and (fmi_type(var) != "Real" or not 0 <= var.derivatives <= highest):
+            raise ValueError(f"{var.name}: derivatives {var.derivatives!r} (Real outputs 0 to "
+                             f"{MAX_OUTPUT_DERIVATIVE_ORDER}, Real inputs 0 or 1)")
     for state in states:
         var = by_name.get(state.name)
         if var is None or fmi_type(var) != "Real" or var.causality not in ("output", "local"):

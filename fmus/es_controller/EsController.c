@@ -3,6 +3,8 @@
  * the FMI plumbing is fmus/c/).  Equations in fmus/c/physics.c.
  */
 
+#include <math.h>
+
 #include "native.h"
 #include "physics.h"
 
@@ -44,11 +46,17 @@ static HvStatus measured_objective(HvNative *m, double *J)
     return HV_OK;
 }
 
-/* J held over a step of length h: the last sample, or its mid-step extrapolation. */
+/* J held over a step of length h: at the inputs' mid-step values when their derivatives are set
+   (fmi2SetRealInputDerivatives: z, w_dot and J_in linear over the step), else the last sample, or its
+   mid-step extrapolation. */
 static double step_objective(const HvNative *m, double J, double h)
 {
     const EsState *p = (const EsState *)m->internal;
 
+    if (INPUT_RATE(m, z) != 0.0 || INPUT_RATE(m, w_dot) != 0.0 || INPUT_RATE(m, J_in) != 0.0)
+        return hv_es_objective(p->objective, REAL(m, z) + INPUT_RATE(m, z) * (0.5 * h),
+                               REAL(m, w_dot) + INPUT_RATE(m, w_dot) * (0.5 * h),
+                               REAL(m, J_in) + INPUT_RATE(m, J_in) * (0.5 * h));
     if (!BOOLEAN(m, extrapolate) || !p->has_previous)
         return J;
     return J + (J - p->J_previous) * 0.5 * h / p->h_previous;
@@ -114,4 +122,21 @@ void hv_model_derivatives(HvNative *m, double dx[])
     double J = hv_es_objective(p->objective, REAL(m, z), REAL(m, w_dot), REAL(m, J_in));
 
     hv_es_rates(m->time, J, REAL(m, tau_hat), REAL(m, eta), REAL(m, xi), &p->gains, dx);
+}
+
+/* The derivatives the table declares, of the model's equations at m->time with J measured now:
+   d(tau_hat)/dt = the integrator's rate (hv_es_rates), d(tau)/dt = d(tau_hat)/dt - a*Omega^2*sin(Omega*t). */
+HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value)
+{
+    EsState *p = (EsState *)m->internal;
+    double J, rates[3];
+    HvStatus status = measured_objective(m, &J);
+
+    (void)order;
+    if (status != HV_OK)
+        return status;
+    hv_es_rates(m->time, J, REAL(m, tau_hat), REAL(m, eta), REAL(m, xi), &p->gains, rates);
+    *value = vr == VR_tau_hat ? rates[0]
+             : rates[0] - p->gains.a * p->gains.omega * p->gains.omega * sin(p->gains.omega * m->time);
+    return HV_OK;
 }

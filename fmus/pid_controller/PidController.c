@@ -71,6 +71,8 @@ HvStatus hv_model_step(HvNative *m, double t, double h)
 
     (void)t;
     means_over_step(m, h, &e_mean, &integral_mean, &rate_mean);
+    if (INPUT_RATE(m, z) != 0.0) /* z linear over the step (fmi2SetRealInputDerivatives): e's exact mean */
+        e_mean = REAL(m, z) - REAL(m, z_desired) + INPUT_RATE(m, z) * (0.5 * h);
     REAL(m, e_integral) += h * e_mean;
     p->e_history[1] = p->e_history[0];
     p->e_history[0] = REAL(m, z) - REAL(m, z_desired);
@@ -120,4 +122,13 @@ void hv_model_derivatives(HvNative *m, double dx[])
 
     dx[0] = e; /* d/dt int(e) = e */
     dx[1] = hv_pid_filtered_rate(e, REAL(m, e_filtered), REAL(m, omega_d));
+}
+
+/* The derivative the table declares: d(e_integral)/dt = e = z - z_desired at m->time. */
+HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value)
+{
+    (void)vr;
+    (void)order;
+    *value = REAL(m, z) - REAL(m, z_desired);
+    return HV_OK;
 }

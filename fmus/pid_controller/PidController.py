@@ -44,7 +44,7 @@ class PidController(HoverSlave):
         Var("omega_d", "parameter", DERIVATIVE_FILTER, "rad/s",
             "Model Exchange without rate_input: bandwidth of the derivative filter, "
             "de/dt = omega_d*(e - e_filtered)", "> 0"),
-        Var("z", "input", 0.0, "m", "Measured altitude"),
+        Var("z", "input", 0.0, "m", "Measured altitude", derivatives=1),
         Var("z_dot", "input", 0.0, "m/s", "Measured vertical velocity (used when rate_input is true)"),
         Var("tau", "output", 0.0, "rad/s2", "Actuation at the current time (for a zero-order-hold wiring)",
             depends=SENSED),
@@ -54,7 +54,7 @@ class PidController(HoverSlave):
             depends=SENSED),
         Var("U", "output", 0.0, "N.m", "Flapping amplitude at the current time", depends=SENSED),
         Var("e", "output", 0.0, "m", "Error z - z_desired", depends=("z",)),
-        Var("e_integral", "output", 0.0, "m.s", "Integral of the error"),
+        Var("e_integral", "output", 0.0, "m.s", "Integral of the error", derivatives=1),
         Var("e_filtered", "local", 0.0, "m", "Model Exchange: state of the derivative filter; Co-Simulation "
             "(de/dt from the samples): e"),
     )

@@ -105,6 +105,7 @@ static HvActuation actuation(const HvNative *m)
     u.amp_sin = REAL(m, tau_sin);
     u.amp_cos = REAL(m, tau_cos);
     u.omega = ((const PlantState *)m->internal)->omega;
+    u.tau_rate = 0.0; /* tau is held: the table declares no input derivative */
     return u;
 }
 
@@ -191,4 +192,13 @@ void hv_model_derivatives(HvNative *m, double dx[])
     }
     load(m, y);
     rates(y, hv_harmonic_input(m->time, &u), REAL(m, stroke_mean), p, REAL(m, g), REAL(m, smooth_n), dx);
+}
+
+/* The derivatives the table declares, all first ones of a state whose rate is a state:
+   dx/dt = u, dz/dt = w, dtheta/dt = q, dphi/dt = phi_dot. */
+HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value)
+{
+    (void)order;
+    *value = vr == VR_x ? REAL(m, u) : vr == VR_z ? REAL(m, w) : vr == VR_theta ? REAL(m, q) : REAL(m, phi_dot);
+    return HV_OK;
 }

@@ -38,6 +38,7 @@ static HvActuation actuation(const HvNative *m)
     u.amp_sin = REAL(m, tau_sin);
     u.amp_cos = REAL(m, tau_cos);
     u.omega = ((const PlantState *)m->internal)->omega;
+    u.tau_rate = INPUT_RATE(m, tau);
     return u;
 }
 
@@ -70,6 +71,19 @@ HvStatus hv_model_outputs(HvNative *m)
     hv_plant_accelerations(REAL(m, w), REAL(m, phi_dot), 0.0, &p->k, REAL(m, g), REAL(m, smooth_n),
                            &REAL(m, w_dot), &phi_ddot);
     REAL(m, lift_to_weight) = hv_lift_to_weight(REAL(m, phi_dot), REAL(m, kL), REAL(m, g));
+    return HV_OK;
+}
+
+/* The derivatives the table declares: dz/dt = w, d2z/dt2 = dw/dt = w_dot (which no input changes),
+   dphi/dt = phi_dot; hv_model_outputs has computed w_dot at m->time. */
+HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value)
+{
+    if (vr == VR_z)
+        *value = order == 1 ? REAL(m, w) : REAL(m, w_dot);
+    else if (vr == VR_w)
+        *value = REAL(m, w_dot);
+    else
+        *value = REAL(m, phi_dot); /* VR_phi */
     return HV_OK;
 }
 
