@@ -14,8 +14,9 @@ The adaptive loop with the extrapolation estimate (hoverfmu.cosim.master.executi
 alike, under the same conditions (:func:`adaptive_plan`, :func:`run_adaptive`): the input extrapolation, the
 residual and the step formula are the same floating-point operations in the same order as
 hoverfmu.cosim.master.step_control's (compiled with -ffp-contract=off; Python's ``**`` is libm's pow, as C's),
-with its constants passed from there, so the trace, the step statistics and the outcome are the same bits.
-The doubling estimate runs in Python.
+with its constants passed from there, so the trace, the step statistics and the outcome are the same bits;
+with the step control's ``derivatives``, the output derivatives' gets and the input derivatives' sets too
+(:func:`derivative_plan`).  The doubling estimate runs in Python.
 
 The library is compiled on first use with the C compiler the native FMUs use,
 into the build cache ($HOVERFMU_CACHE); without a compiler, on another system,
@@ -93,6 +94,19 @@ class _Plan(ctypes.Structure):
                 ("last_successful_time", ctypes.c_double), ("element", ctypes.c_size_t)]
 
 
+class _DerivativeCall(ctypes.Structure):
+    """compiled_loop.c's DerivativeCall (hoverfmu.cosim.master.slave.FmuSlave.prepared_derivatives' plan)."""
+    _fields_ = [("function", ctypes.c_void_p), ("component", ctypes.c_void_p), ("vr", ctypes.c_void_p),
+                ("n", ctypes.c_size_t), ("order", ctypes.c_void_p), ("values", ctypes.c_void_p),
+                ("fmi", ctypes.c_int), ("logged_errors", ctypes.c_void_p)]
+
+
+def _derivative_calls(prepared):
+    """An array of DerivativeCall of prepared derivative calls (at least one element, as C wants an address)."""
+    calls = [_DerivativeCall(**call.plan) for call in prepared]
+    return (_DerivativeCall * max(len(calls), 1))(*calls)
+
+
 ADAPTIVE_SETTINGS = ("order", "tolerance", "power", "safety", "fac_min", "fac_max", "smallest", "largest",
                      "grid_step", "n_points", "landing_slack", "landed_within", "residual_floor", "h")
 """What :class:`CompiledAdaptiveLoop` takes from the Python side: the constants of the step control, its limits
@@ -112,7 +126,11 @@ class _Adaptive(ctypes.Structure):
                 *((name, ctypes.c_int) for name in ("started", "n_kept", "has_prediction", "landed")),
                 ("times", ctypes.c_double * 3), *((name, ctypes.c_double) for name in ("t", "h", "taken")),
                 ("point", ctypes.c_long), ("accepted", ctypes.c_long),
-                ("smallest_step", ctypes.c_double), ("largest_step", ctypes.c_double)]
+                ("smallest_step", ctypes.c_double), ("largest_step", ctypes.c_double),
+                ("gets", ctypes.POINTER(_DerivativeCall)), ("n_gets", ctypes.c_size_t), ("rates", ctypes.c_void_p),
+                *((name, ctypes.c_void_p) for name in ("first", "second", "interpolated", "derived")),
+                ("n_derived", ctypes.c_size_t), ("sets", ctypes.POINTER(_DerivativeCall)), ("n_sets", ctypes.c_size_t),
+                ("rate_from", ctypes.c_void_p)]
 
 
 _library = None  # the compiled library, once loaded; False when it cannot be
@@ -299,9 +317,11 @@ class CompiledAdaptiveLoop(CompiledLoop):
     """The plan of an adaptive run (the extrapolation estimate) for :func:`run_adaptive`: the fixed loop's calls
     on the recorded grid of ``grid_step`` s, the sets of the extrapolated inputs' means (``holds``: [(prepared
     set, its number of sources)]), the row indices of their ``sources`` and ``settings``, the Adaptive
-    structure's constants and first step (hoverfmu.cosim.master.execution.AdaptiveLoop)."""
+    structure's constants and first step (hoverfmu.cosim.master.execution.AdaptiveLoop).  ``derivatives``: None, or
+    the output and input derivatives' calls and indices (:func:`derivative_plan`)."""
 
-    def __init__(self, run, algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings):
+    def __init__(self, run, algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings,
+                 derivatives=None):
         super().__init__(run, algorithm, grid_step, n_points, every, progress)
         self.plan.save_states = 0  # the extrapolation estimate repeats no step
         self.slaves, self.holds = slaves, [set_means for set_means, _ in holds]
@@ -316,6 +336,26 @@ class CompiledAdaptiveLoop(CompiledLoop):
                                sources=self.sources, n_sources=len(sources), kept=kept, magnitude=magnitude,
                                mean=mean, predicted=predicted, smallest_step=float("inf"),
                                **{name: settings[name] for name in ADAPTIVE_SETTINGS})
+        self.gets, self.sets = [], []
+        if derivatives is not None:
+            self._derivatives(derivatives)
+
+    def _derivatives(self, d):
+        """The Adaptive structure's derivatives (InputExtrapolation._derivatives' calls and indices, ``d``)."""
+        self.gets, self.sets = list(d["gets"]), list(d["sets"])
+        self.get_calls, self.set_calls = _derivative_calls(self.gets), _derivative_calls(self.sets)
+        n = max(len(d["first"]), 1)
+        self.indices = [(ctypes.c_long * n)(*d["first"]), (ctypes.c_long * n)(*d["second"]),
+                        (ctypes.c_int * n)(*d["interpolated"]),
+                        (ctypes.c_size_t * max(len(d["derived"]), 1))(*d["derived"]),
+                        (ctypes.c_long * max(len(d["rate_from"]), 1))(*d["rate_from"])]
+        self.rates = d["rates"]  # kept alive here too: C reads it
+        first, second, interpolated, derived, rate_from = (ctypes.addressof(a) for a in self.indices)
+        state = self.state
+        state.gets, state.n_gets, state.rates = self.get_calls, len(self.gets), ctypes.addressof(self.rates)
+        state.first, state.second, state.interpolated, state.derived = first, second, interpolated, derived
+        state.n_derived, state.sets, state.n_sets = len(d["derived"]), self.set_calls, len(self.sets)
+        state.rate_from = rate_from
 
     def raise_failure(self, code, which, status):
         """Raise what the call the loop stopped at (``code``, ``which``, ``status``) means, as the Python loop
@@ -324,7 +364,7 @@ class CompiledAdaptiveLoop(CompiledLoop):
         if code == Stop.VALUE_REJECTED:
             self.exchange[which].reject(p.element)
         elif code == Stop.EXCHANGE_FAILED:
-            (self.exchange + self.holds)[which].fail(status)
+            (self.exchange + self.holds + self.gets + self.sets)[which].fail(status)
         elif code == Stop.STEP_FAILED:
             calls = self.slaves[which].calls
             if calls.version == 2:
@@ -335,14 +375,27 @@ class CompiledAdaptiveLoop(CompiledLoop):
         raise RuntimeError(f"the compiled loop stopped with code {code} and status {status}")  # a bug of ours
 
 
-def adaptive_plan(algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings):
+def derivative_plan(inputs):
+    """What :class:`CompiledAdaptiveLoop` takes of an InputExtrapolation's derivatives
+    (hoverfmu.cosim.master.step_control): its gets of output derivatives, its sets of input derivatives (group
+    after group) and the indices into ``rates``; None when it uses none."""
+    if not inputs.gets:
+        return None
+    groups = [group for group in inputs.groups if group.set_rates is not None]
+    return dict(gets=inputs.gets, sets=[group.set_rates for group in groups], rates=inputs.rates,
+                first=inputs.first, second=inputs.second, interpolated=[int(i) for i in inputs.interpolated],
+                derived=inputs.derived, rate_from=[k for group in groups for k in group.rate_from])
+
+
+def adaptive_plan(algorithm, slaves, grid_step, n_points, every, progress, holds, sources, settings,
+                  derivatives=None):
     """A :class:`CompiledAdaptiveLoop`, or None when the Python loop must run it (as :func:`plan`; ``holds``
     without a plan: an array)."""
     if not algorithm.prepared_calls() or not all(hasattr(set_means, "plan") for set_means, _ in holds):
         return None
     run = _hv_master_adaptive()
     return None if run is None else CompiledAdaptiveLoop(run, algorithm, slaves, grid_step, n_points, every,
-                                                         progress, holds, sources, settings)
+                                                         progress, holds, sources, settings, derivatives)
 
 
 def run_adaptive(loop, observer, progress):

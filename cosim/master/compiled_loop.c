@@ -51,6 +51,11 @@ typedef int (*Fmi3Step)(void *component, double t, double h, bool no_set_prior, 
                         bool *terminate, bool *early_return, double *last_successful_time);
 
 typedef int (*GetState)(void *component, void **state); /* fmi2GetFMUstate, fmi3GetFMUState */
+/* fmi2GetRealOutputDerivatives, fmi2SetRealInputDerivatives (c, vr, nvr, order, value) and
+   fmi3GetOutputDerivatives (c, vr, nvr, orders, values, nValues) */
+typedef int (*Fmi2Derivatives)(void *component, const unsigned int *vr, size_t nvr, const int *order, double *value);
+typedef int (*Fmi3Derivatives)(void *component, const unsigned int *vr, size_t nvr, const int *order, double *value,
+                               size_t n_values);
 
 typedef void (*AnyFunction)(void); /* any of the above, as stored in a plan */
 
@@ -78,6 +83,19 @@ typedef struct {
     AnyFunction get_state;    /* when the plan saves states */
     void **state;             /* where the instance's saved state is */
 } Step;
+
+/* A derivative call (hoverfmu.cosim.master.slave.FmuSlave.prepared_derivatives): a get of output derivatives
+   (fmi 2 or 3) or a set of input derivatives (fmi 2), its values in a buffer of doubles. */
+typedef struct {
+    AnyFunction function;
+    void *component;
+    const unsigned int *vr;
+    size_t n;
+    const int *order;
+    double *values;
+    int fmi;
+    const int *logged_errors;
+} DerivativeCall;
 
 typedef struct {
     size_t index; /* into the row */
@@ -371,6 +389,17 @@ typedef struct {
     long point;
     long accepted;
     double smallest_step, largest_step;
+    /* the derivatives (InputExtrapolation._derivatives; n_gets 0: none) */
+    const DerivativeCall *gets;  /* one per source FMU: its outputs' derivatives into rates */
+    size_t n_gets;
+    const double *rates;
+    const long *first, *second;  /* per source: the index into rates of its first and second derivative, or -1 */
+    const int *interpolated;     /* per source: its target follows the first derivative (its value at t_k set) */
+    const size_t *derived;       /* the sources with a first derivative */
+    size_t n_derived;
+    const DerivativeCall *sets;  /* one per group with interpolated inputs, after the means' sets */
+    size_t n_sets;
+    const long *rate_from;       /* per value the sets pass, set after set: its index into rates */
 } Adaptive;
 
 /* Python's max(a, b) and min(a, b) of floats: the first argument unless the second compares beyond it. */
@@ -440,27 +469,81 @@ static void mean_and_end(Adaptive *a, double h)
     }
 }
 
-/* InputExtrapolation.hold: set every extrapolated input to its mean over the step of h.  0, or
-   EXCHANGE_FAILED with *which the set (counted after the exchange's calls). */
+/* A derivative call: 0, its status when > 1, or 1000 + its status when an error was logged. */
+static int derivative_call(const DerivativeCall *c)
+{
+    int s = c->fmi == 3 ? ((Fmi3Derivatives)c->function)(c->component, c->vr, c->n, c->order, c->values, c->n)
+                        : ((Fmi2Derivatives)c->function)(c->component, c->vr, c->n, c->order, c->values);
+
+    if (s > FMI_WARNING || *c->logged_errors)
+        return s > FMI_WARNING ? s : 1000 + s;
+    return 0;
+}
+
+/* InputExtrapolation._with_derivatives: the derived sources' mean and end from their Taylor polynomial. */
+static void with_derivatives(Adaptive *a, double h)
+{
+    size_t k, n = a->n_sources;
+    const double *u = a->kept + (size_t)(a->n_kept - 1) * n, *before = u - n;
+    int two = a->order == 2 && a->n_kept > 1;
+    double dt = two ? a->times[a->n_kept - 1] - a->times[a->n_kept - 2] : 0.0;
+
+    for (k = 0; k < a->n_derived; k++) {
+        size_t i = a->derived[k];
+        double x = u[i], d1 = a->rates[a->first[i]], c;
+        c = a->order < 2 ? 0.0 : a->second[i] >= 0 ? a->rates[a->second[i]] / 2
+            : two ? (before[i] - x + d1 * dt) / (dt * dt) : 0.0;
+        if (a->interpolated[i]) {
+            a->mean[i] = x;
+            a->predicted[i] = x + d1 * h;
+        } else {
+            a->mean[i] = x + d1 * (h / 2) + c * (h * h / 3);
+            a->predicted[i] = x + d1 * h + c * (h * h);
+        }
+    }
+}
+
+/* InputExtrapolation.hold: set every extrapolated input to its mean over the step of h (the derivatives first
+   read, the interpolated inputs' derivatives set after).  0, or EXCHANGE_FAILED with *which the call (counted
+   after the exchange's calls: the means' sets, the gets, the derivatives' sets). */
 static int hold(const Plan *p, Adaptive *a, double h, size_t *which, int *status)
 {
-    size_t g, j, start = 0;
+    size_t g, j, k, start = 0;
+    int s;
 
     if (a->n_groups == 0) {
         a->has_prediction = 0;
         return 0;
     }
+    for (k = 0; k < a->n_gets; k++)
+        if ((s = derivative_call(&a->gets[k])) != 0) {
+            *which = p->n_calls + a->n_groups + k;
+            *status = s >= 1000 ? s - 1000 : s;
+            return EXCHANGE_FAILED;
+        }
     mean_and_end(a, h);
+    if (a->n_derived)
+        with_derivatives(a, h);
     a->has_prediction = 1;
     for (g = 0; g < a->n_groups; g++) {
         const Call *c = &a->holds[g];
-        int s;
         for (j = 0; j < a->group_sizes[g]; j++)
             c->row[j] = a->mean[start + j];
         start += a->group_sizes[g];
         s = exchange(c);
         if (s != 0) {
             *which = p->n_calls + g;
+            *status = s >= 1000 ? s - 1000 : s;
+            return EXCHANGE_FAILED;
+        }
+    }
+    for (k = 0, start = 0; k < a->n_sets; k++) {
+        const DerivativeCall *c = &a->sets[k];
+        for (j = 0; j < c->n; j++)
+            c->values[j] = a->rates[a->rate_from[start + j]];
+        start += c->n;
+        if ((s = derivative_call(c)) != 0) {
+            *which = p->n_calls + a->n_groups + a->n_gets + k;
             *status = s >= 1000 ? s - 1000 : s;
             return EXCHANGE_FAILED;
         }

@@ -294,7 +294,8 @@ class AdaptiveLoop:
         self.steppers = [_variable_stepper(slave, self.doubling) for slave in ordered]
         self.savers = [slave.prepared_save_state() for slave in ordered] if self.doubling else []
         self.restorers = [slave.restore_state for slave in ordered] if self.doubling else []
-        self.inputs = InputExtrapolation(algorithm.links, slaves, algorithm.row, control.order, control.held)
+        self.inputs = InputExtrapolation(algorithm.links, slaves, algorithm.row, control.order, control.held,
+                                         control.derivatives)
         # the coupling signals (every connection's Float sources), else the recorded Float columns: a recorded
         # column that starts at 0 and stays tiny (J = z^2) would ask for ever shorter steps relative to itself
         coupled = [i for link in algorithm.links if carries_scalars_plainly(link)
@@ -321,7 +322,8 @@ class AdaptiveLoop:
                         landed_within=ON_GRID, residual_floor=RESIDUAL_FLOOR, h=h)
         holds = [(group.set_means, len(group.sources)) for group in self.inputs.groups]
         return compiled.adaptive_plan(self.algorithm, self.ordered, self.grid_step, self.n_points,
-                                      self.observer.every, self.progress, holds, self.inputs.indices, settings)
+                                      self.observer.every, self.progress, holds, self.inputs.indices, settings,
+                                      compiled.derivative_plan(self.inputs))
 
     def _run_compiled(self, loop):
         code, which, status = compiled.run_adaptive(loop, self.observer, self.progress)

@@ -324,6 +324,32 @@ class FmuSlave:
                              logged_errors=ctypes.addressof(self.logged_errors))
         return exchange
 
+    def prepared_derivatives(self, direction, names, orders, values):
+        """A function that gets (``direction`` "get": fmi2GetRealOutputDerivatives, fmi3GetOutputDerivatives) the
+        ``orders``-th time derivatives of the Float outputs ``names`` into the ctypes double array ``values``, or
+        sets ("set": fmi2SetRealInputDerivatives) those of the inputs ``names`` from it, and checks the status.
+        Its ``plan`` is what the compiled loop needs, its ``fail(status)`` raises what a failed call means."""
+        function = (f"{self.calls.prefix}GetRealOutputDerivatives" if self.fmi == 2 else "fmi3GetOutputDerivatives") \
+            if direction == "get" else "fmi2SetRealInputDerivatives"
+        call = self._prepared_function(function)
+        n = len(names)
+        vrs, order = self._references(names), (ctypes.c_int * n)(*orders)
+        arguments = (ctypes.c_void_p(self.component), ctypes.byref(vrs), ctypes.c_size_t(n), ctypes.byref(order),
+                     ctypes.byref(values)) + ((ctypes.c_size_t(n),) if direction == "get" and self.fmi == 3 else ())
+        check, errors, warning = self.check, self.errors, WARNING
+
+        def derivatives():
+            status = call(*arguments)
+            if status > warning or errors:
+                check(function, status)
+        derivatives.keep = (vrs, order, values)
+        derivatives.fail = lambda status: check(function, status)
+        derivatives.plan = dict(function=ctypes.cast(call, ctypes.c_void_p).value, component=self.component,
+                                vr=ctypes.addressof(vrs), n=n, order=ctypes.addressof(order),
+                                values=ctypes.addressof(values), fmi=self.fmi if direction == "get" else 2,
+                                logged_errors=ctypes.addressof(self.logged_errors))
+        return derivatives
+
     def prepared_text_exchange(self, direction, names, texts, offset, gather=None):
         """:meth:`prepared_exchange` for String or Binary variables (all of one type), their values in the
         Python list ``texts`` (``str``; ``bytes`` for a Binary).  The compiled loop does not run these: the

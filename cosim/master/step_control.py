@@ -66,7 +66,12 @@ class StepControl:
     order, 0 to 2.  ``min_step``, ``max_step``, ``initial_step`` (s): None for the recorded grid's step / 10^4,
     the grid's step, and the grid's step / 100.  ``held``: components whose inputs are set as they are, not
     extrapolated: an FMU that extrapolates its inputs over the step itself (hoverfmu's controllers with
-    ``extrapolate`` true), which a mean in place of the value at t_k would shift by h/2.
+    ``extrapolate`` true), which a mean in place of the value at t_k would shift by h/2.  ``derivatives``: use
+    the FMUs' output derivatives (:func:`output_derivative_order`) for the connections whose source gives them:
+    the target's input set to the value at t_k with the source's first derivative as its input derivative where
+    the target can interpolate (:func:`interpolates`; FMI 2.0 only), else the mean over the step of the source's
+    Taylor polynomial (order 2 without a second derivative: the Hermite parabola through the last point).  Off by
+    default: on the tau wiring they cost more than they save (docs/master.md, *A tolerance instead of a step*).
     """
 
     tolerance: float
@@ -76,6 +81,7 @@ class StepControl:
     max_step: float | None = None
     initial_step: float | None = None
     held: tuple = ()
+    derivatives: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "tolerance", check_tolerance(self.tolerance))
@@ -83,6 +89,11 @@ class StepControl:
             raise ToleranceError(f"unknown error estimate {self.estimate!r}; choose one of {', '.join(ESTIMATES)}")
         if isinstance(self.order, bool) or self.order not in (0, 1, 2):
             raise ToleranceError(f"the input extrapolation's order must be 0, 1 or 2, got {self.order!r}")
+        if not isinstance(self.derivatives, bool):
+            raise ToleranceError(f"derivatives must be true or false, got {self.derivatives!r}")
+        if self.derivatives and self.order == 0:
+            raise ToleranceError("the output derivatives replace the extrapolation's past points: they need an "
+                                 "order of 1 or 2")
         if self.estimate == "extrapolation" and self.order == 0:
             raise ToleranceError("the extrapolation estimate needs an order of 1 or 2 (order 0 predicts nothing)")
         for name in ("min_step", "max_step", "initial_step"):
@@ -144,11 +155,51 @@ def carries_scalars_plainly(link):
     return not any(link.blocks) and all(size == 1 for size in link.target_sizes)
 
 
+def _co_simulation(slave):
+    return getattr(getattr(slave, "calls", None), "interface", None) == "coSimulation" \
+        and slave.description.coSimulation is not None
+
+
+def _hoverfmu_table(slave):
+    """{variable: Var.derivatives} of one of hoverfmu's FMUs (the table it is built from, which says output by
+    output what maxOutputDerivativeOrder and canInterpolateInputs say for the whole FMU), or None."""
+    from hoverfmu.fmus.models import ALL_MODELS, model_class
+
+    name = slave.description.modelName
+    if not slave.from_hoverfmu or name not in ALL_MODELS:
+        return None
+    return {var.name: var.derivatives for var in model_class(name).VARIABLES}
+
+
+def output_derivative_order(slave, name):
+    """The highest time derivative of output ``name`` a Co-Simulation slave gives at a communication point:
+    its maxOutputDerivativeOrder (FMI 2.0 and 3.0 declare one for every output), for hoverfmu's FMUs no more
+    than their table declares for that output; 0 for a Model Exchange slave."""
+    if not _co_simulation(slave):
+        return 0
+    declared = slave.description.coSimulation.maxOutputDerivativeOrder or 0
+    table = _hoverfmu_table(slave)
+    return declared if table is None else min(declared, table.get(name, 0))
+
+
+def interpolates(slave, name):
+    """Whether input ``name`` of a slave follows the first derivative set by fmi2SetRealInputDerivatives over
+    the next step: an FMI 2.0 Co-Simulation FMU with canInterpolateInputs (for hoverfmu's FMUs, an input
+    their table declares so; FMI 3.0 has no input derivatives)."""
+    if not _co_simulation(slave) or slave.fmi != 2 or not slave.description.coSimulation.canInterpolateInputs:
+        return False
+    table = _hoverfmu_table(slave)
+    return table is None or table.get(name, 0) >= 1
+
+
 class _Extrapolated:
-    """One group of extrapolated connections: the row indices of their sources and the set of the target."""
+    """One group of extrapolated connections: the row indices of their sources and the set of the target;
+    ``set_rates`` the input derivatives' set of its interpolated connections (or None), ``rate_from`` the
+    index into the derivatives read of each value it sets."""
 
     def __init__(self, sources, set_means, means):
         self.sources, self.set_means, self.means = sources, set_means, means
+        self.set_rates, self.rates, self.rate_from = None, None, []
 
 
 class InputExtrapolation:
@@ -160,14 +211,13 @@ class InputExtrapolation:
     (after the exchange, whose plain sets it overrides), :meth:`residual` at the point after.
     """
 
-    def __init__(self, links, slaves, row, order, held=()):
+    def __init__(self, links, slaves, row, order, held=(), derivatives=False):
         import ctypes
 
         self.order, self._row, self.groups = order, row, []
+        derived = []  # per extrapolated connection: (link, its position), for the derivatives below
         for link in links:
             target = slaves[link.target]
-            if link.target in held:
-                continue
             # arrays and blocks are held over the step, as in a fixed one
             if link.type not in FLOATS or not carries_scalars_plainly(link):
                 continue
@@ -176,13 +226,70 @@ class InputExtrapolation:
             if any(getattr(target.variable(n), "variability", "continuous") != "continuous"
                    for n in link.target_names):
                 continue
-            means = (ctypes.c_double * len(link.target_names))()
-            set_means = target.prepared_exchange("set", link.target_names, link.type, means, 0)
-            self.groups.append(_Extrapolated(list(link.sources), set_means, means))
+            positions = range(len(link.sources))
+            if link.target in held:  # set as they are; with derivatives, those it interpolates get theirs too
+                positions = [j for j in positions if derivatives and interpolates(target, link.target_names[j])
+                             and output_derivative_order(slaves[link.source], link.source_names[j]) >= 1]
+                if not positions:
+                    continue
+            names = [link.target_names[j] for j in positions]
+            means = (ctypes.c_double * len(names))()
+            set_means = target.prepared_exchange("set", names, link.type, means, 0)
+            self.groups.append(_Extrapolated([link.sources[j] for j in positions], set_means, means))
+            derived += [(link, j) for j in positions]
         self.indices = [i for g in self.groups for i in g.sources]
+        self._derivatives(derived if derivatives else [], slaves)
         self.times, self.values = [], []  # the last order + 1 points (oldest first), values as lists
         self.largest = [0.0] * len(self.indices)
         self._predicted = None
+
+    def _derivatives(self, connections, slaves):
+        """The calls of the output derivatives and input derivatives of ``connections`` [(link, position)], one
+        per extrapolated source: ``first`` and ``second`` index the derivatives read (``rates``; -1: none),
+        ``interpolated`` whether the target follows the first one."""
+        import ctypes
+
+        wanted = {}  # source component -> [(output, order)], each once
+        n = len(connections)
+        self.first, self.second, self.interpolated = [-1] * n, [-1] * n, [False] * n
+        for i, (link, j) in enumerate(connections):
+            source, name = slaves[link.source], link.source_names[j]
+            highest = min(output_derivative_order(source, name), self.order)
+            for order in range(1, highest + 1):
+                pairs = wanted.setdefault(link.source, [])
+                if (name, order) not in pairs:
+                    pairs.append((name, order))
+        place, start = {}, 0
+        for component, pairs in wanted.items():
+            for k, pair in enumerate(pairs):
+                place[component, pair] = start + k
+            start += len(pairs)
+        self.rates = (ctypes.c_double * max(start, 1))()
+        self.gets, offset = [], 0
+        for component, pairs in wanted.items():
+            values = (ctypes.c_double * len(pairs)).from_buffer(self.rates, 8 * offset)
+            self.gets.append(slaves[component].prepared_derivatives("get", [n for n, _ in pairs],
+                                                                    [o for _, o in pairs], values))
+            offset += len(pairs)
+        for i, (link, j) in enumerate(connections):
+            name = link.source_names[j]
+            self.first[i] = place.get((link.source, (name, 1)), -1)
+            self.second[i] = place.get((link.source, (name, 2)), -1)
+            self.interpolated[i] = self.first[i] >= 0 and interpolates(slaves[link.target], link.target_names[j])
+        self.derived = [i for i in range(n) if self.first[i] >= 0]
+        if not connections:
+            return
+        start = 0
+        for group in self.groups:
+            members = range(start, start + len(group.sources))
+            start += len(group.sources)
+            names = [connections[i][0].target_names[connections[i][1]] for i in members if self.interpolated[i]]
+            if not names:
+                continue
+            group.rate_from = [self.first[i] for i in members if self.interpolated[i]]
+            group.rates = (ctypes.c_double * len(names))()
+            target = slaves[connections[members[0]][0].target]
+            group.set_rates = target.prepared_derivatives("set", names, [1] * len(names), group.rates)
 
     def current(self):
         row = self._row
@@ -220,18 +327,45 @@ class InputExtrapolation:
         return ([x + d * m1 + dd * m2 for x, d, dd in zip(u, d1, d2)],
                 [x + d * h + dd * e2 for x, d, dd in zip(u, d1, d2)])
 
+    def _with_derivatives(self, h, mean, end):
+        """(mean, end) with the derived connections' from the sources' derivatives at the last point: the Taylor
+        polynomial u + d1 s + c s^2 (c: half the second derivative, with order 2 and none the parabola through
+        the point before, else 0); an interpolated target's input is u + d1 s, its value at t_k is set."""
+        mean, end, rates, u = list(mean), list(end), self.rates, self.values[-1]
+        two = self.order == 2 and len(self.times) > 1
+        dt = self.times[-1] - self.times[-2] if two else 0.0
+        for i in self.derived:
+            x, d1, second = u[i], rates[self.first[i]], self.second[i]
+            c = 0.0 if self.order < 2 else rates[second] / 2 if second >= 0 else \
+                (self.values[-2][i] - x + d1 * dt) / (dt * dt) if two else 0.0
+            if self.interpolated[i]:
+                mean[i], end[i] = x, x + d1 * h
+            else:
+                mean[i], end[i] = x + d1 * (h / 2) + c * (h * h / 3), x + d1 * h + c * (h * h)
+        return mean, end
+
     def hold(self, h):
-        """Set every extrapolated input to its polynomial's mean over the step of h s from the last point."""
+        """Set every extrapolated input to its polynomial's mean over the step of h s from the last point (with
+        derivatives: :meth:`_with_derivatives`, then the interpolated inputs' derivatives)."""
         if not self.groups:
             self._predicted = None
             return
+        for get in self.gets:
+            get()
         mean, self._predicted = self._mean_and_end(h)
+        if self.derived:
+            mean, self._predicted = self._with_derivatives(h, mean, self._predicted)
         start = 0
         for group in self.groups:
             n = len(group.sources)
             group.means[:] = mean[start:start + n]
             group.set_means()
             start += n
+        rates = self.rates
+        for group in self.groups:
+            if group.set_rates is not None:
+                group.rates[:] = [rates[k] for k in group.rate_from]
+                group.set_rates()
 
     def residual(self, floor=RESIDUAL_FLOOR):
         """max |actual - predicted| / max|source| over the connections, at the point after :meth:`hold`'s step."""
