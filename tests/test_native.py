@@ -5,6 +5,9 @@
   trajectory to 1e-10 relative over 1 s (the kinds' bound; today they agree
   bit for bit), and each model alone under seeded random inputs and step
   lengths, so that a difference points at one model.
+* Co-Simulation derivatives: each model's maxOutputDerivativeOrder and canInterpolateInputs are its table's;
+  its output derivatives match central differences (FMI 2.0 and 3.0); an input derivative makes the input a
+  ramp over the step (FMI 2.0); an order beyond the declared one is an error with its reason logged.
 * Model Exchange: the plant under fmpy's CVode against the stored open-loop
   trace; ES and PID closed around the ME plant (a scipy driver over fmpy's
   FMU2Model) against the reference solver; the PID's refusal of ME without a
@@ -17,6 +20,7 @@
 * ``hoverfmu verify --all --native``: every stored trace passes.
 """
 
+import ctypes
 import shutil
 import subprocess
 import zipfile
@@ -174,6 +178,193 @@ def test_each_model_alone_gives_the_same_outputs_under_random_inputs(fmu_dirs, n
     assert np.all(np.isfinite(python)) and np.max(np.abs(python)) > 0  # a live run, not all zeros
     differing = disagreeing_columns(python, native, DRIFT_REL)
     assert not differing, {compared_variables(name)[i]: v for i, v in differing.items()}
+
+
+# --- 1c. Co-Simulation derivatives: output derivatives, FMI 2.0 input derivatives ------------------------
+
+DERIVED = [name for name in ("FlappingPlant", "EsController", "PidController", "PitchingPlant")]
+"""The native models whose tables declare derivatives (Var.derivatives)."""
+DERIVATIVE_INPUTS = {"FlappingPlant": {"tau_cos": 29356.0}, "EsController": {"z": 0.02},
+                     "PidController": {"z": 0.12},
+                     "PitchingPlant": {"tau_cos": 29356.0, "stroke_mean": 0.2}}
+"""Inputs held over the finite difference's steps, near each model's hover (the plant's trim amplitude a*Omega)."""
+DERIVATIVE_PARAMETERS = {"PitchingPlant": {"pitch_free": True, "u0": 0.1, "theta0": 0.05, "q0": 0.3}}
+"""The pitching plant with its pitch free and moving: x, theta live too."""
+
+
+def declared(name, causality):
+    return {v.name: v.derivatives for v in model_class(name).VARIABLES if v.causality == causality}
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_declared_derivative_capabilities_are_the_tables(native_fmu_dir, native3_fmu_dir, fmi):
+    """maxOutputDerivativeOrder is the table's highest output order, canInterpolateInputs (FMI 2.0) whether any
+    input declares one; every model, derivatives or not."""
+    from hoverfmu.fmus.models import ALL_MODELS
+
+    folder = native_fmu_dir if fmi == 2 else native3_fmu_dir
+    for name in ALL_MODELS:
+        cs = read_model_description(str(folder / f"{name}.fmu")).coSimulation
+        assert cs.maxOutputDerivativeOrder == max(declared(name, "output").values()), name
+        if fmi == 2:
+            assert cs.canInterpolateInputs == any(declared(name, "input").values()), name
+    assert set(DERIVED) == {n for n in ALL_MODELS if any(declared(n, "output").values())}
+
+
+def derivative_reader(slave, pairs):
+    """A function returning the output derivatives [(output, order)] now, through the master's prepared call."""
+    values = (ctypes.c_double * len(pairs))()
+    get = slave.prepared_derivatives("get", [n for n, _ in pairs], [o for _, o in pairs], values)
+
+    def read():
+        get()
+        return values[:]
+    return read
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+@pytest.mark.parametrize("name", DERIVED)
+def test_output_derivatives_match_a_finite_difference(native_fmu_dir, native3_fmu_dir, name, fmi):
+    """At several instants t1, the FMU's d/dt and d2/dt2 of each output its table declares against the central
+    differences over two steps of h = 1e-5 s around t1 (inputs held).  Truncation: h^2/6 |y'''| for the first
+    difference, h^2/12 |y''''| for the second, relative (omega h)^2/6 with omega the fastest frequency (2 x 2 pi x
+    26 Hz, w_dot's): 2e-6; rounding eps |y| / h^2 is below 1e-7 of the second derivatives; RK4 over 1e-5 s adds
+    nothing measurable.  So 1e-4 of each derivative's largest magnitude over the instants leaves 50x."""
+    folder = native_fmu_dir if fmi == 2 else native3_fmu_dir
+    pairs = [(n, order) for n, highest in declared(name, "output").items() for order in range(1, highest + 1)]
+    outputs = sorted({n for n, _ in pairs})
+    slave = FmuSlave(folder / f"{name}.fmu", name.lower())
+    h, grid, found, reported = 1e-5, 1e-3, [], []
+    try:
+        slave.instantiate(DERIVATIVE_PARAMETERS.get(name, {}), 0.0, 1.0)
+        inputs = DERIVATIVE_INPUTS[name]
+        if inputs:
+            real_setter(slave, list(inputs))(list(inputs.values()))
+        get, derivatives, do_step = real_getter(slave, outputs), derivative_reader(slave, pairs), stepper(slave)
+        t = 0.0
+        for k in range(60):
+            do_step(t, grid)
+            t += grid
+            if k % 12 != 11:
+                continue
+            y0 = dict(zip(outputs, get()))
+            do_step(t, h)
+            y1, d = dict(zip(outputs, get())), derivatives()
+            do_step(t + h, h)
+            y2 = dict(zip(outputs, get()))
+            t += 2 * h
+            found.append([(y2[n] - y0[n]) / (2 * h) if order == 1 else (y0[n] - 2 * y1[n] + y2[n]) / h ** 2
+                          for n, order in pairs])
+            reported.append(d)
+    finally:
+        slave.close()
+    found, reported = np.array(found), np.array(reported)
+    scale = np.max(np.abs(reported), axis=0)
+    assert np.all(scale > 0), dict(zip(pairs, scale))  # every derivative live somewhere
+    error = np.max(np.abs(found - reported), axis=0) / scale
+    assert np.all(error <= 1e-4), dict(zip(pairs, error))
+
+
+def step_with_rates(slave, do_step, set_inputs, t, h, values, rates):
+    """One step from t over h with the inputs ``values`` and their first derivatives ``rates`` (None: held)."""
+    set_inputs(values)
+    if rates is not None:
+        buffer = (ctypes.c_double * len(rates))(*rates)
+        slave.prepared_derivatives("set", list(step_with_rates.names), [1] * len(rates), buffer)()
+    do_step(t, h)
+
+
+def test_an_input_derivative_makes_the_input_a_ramp_over_the_step(native_fmu_dir):
+    """FMI 2.0 fmi2SetRealInputDerivatives: the plant's step of H with tau = c + r (t - t0) is the two steps of
+    H/2 with that ramp's values at their starts (the same RK4 nodes: max_substep = H/2, so the same bits but for
+    the nodes' times, within 1e-12), and its phi_dot exceeds the held input's by r H^2/2 (phi_ddot = ... + tau;
+    the damping's share of the difference, kd2 |phi_dot| H, is below 1%).  The rate holds for one step only."""
+    slave = FmuSlave(native_fmu_dir / "FlappingPlant.fmu", "plant")
+    names = ["z", "w", "phi", "phi_dot"]
+    step_with_rates.names = ["tau"]
+    c, r, H, t = 300.0, 4e5, 2e-4, 0.02
+    try:
+        slave.instantiate({"max_substep": H / 2}, 0.0, 1.0)
+        set_tau, get, do_step, save = real_setter(slave, ["tau"]), real_getter(slave, names), stepper(slave), \
+            slave.prepared_save_state()
+        real_setter(slave, ["tau_cos"])([29356.0])
+        for k in range(100):
+            do_step(k * 2e-4, 2e-4)
+        save()
+        step_with_rates(slave, do_step, set_tau, t, H, [c], [r])
+        ramp = np.array(get())
+        slave.restore_state()
+        step_with_rates(slave, do_step, set_tau, t, H / 2, [c], [r])
+        step_with_rates(slave, do_step, set_tau, t + H / 2, H / 2, [c + r * H / 2], [r])
+        halves = np.array(get())
+        slave.restore_state()
+        step_with_rates(slave, do_step, set_tau, t, H, [c], None)
+        held = np.array(get())
+        do_step(t + H, H)  # no rate set: held, as a step after a fresh restore with the same input
+        after = np.array(get())
+        slave.restore_state()
+        step_with_rates(slave, do_step, set_tau, t, H, [c], [r])
+        do_step(t + H, H)
+        after_ramp_then_held = np.array(get())
+    finally:
+        slave.close()
+    assert np.allclose(ramp, halves, rtol=1e-12, atol=0), ramp - halves
+    assert ramp[3] - held[3] == pytest.approx(r * H ** 2 / 2, rel=1e-2)
+    assert not np.array_equal(after, after_ramp_then_held)  # the ramp's step changed the state ...
+    # ... and the next step, with no rate set, held tau: its phi_dot gain is the held one's, not the ramp's
+    gain_held = after[3] - held[3]
+    gain_after_ramp = after_ramp_then_held[3] - ramp[3]
+    assert gain_after_ramp == pytest.approx(gain_held, rel=1e-2)
+
+
+def test_an_input_derivative_gives_the_pid_integral_of_the_ramp(native_fmu_dir):
+    """PidController: e_integral grows over a step by h (z - z_desired) + r h^2 / 2 with z's derivative r set,
+    the exact integral of the linear error (to rounding: 1e-12 of the increment)."""
+    slave = FmuSlave(native_fmu_dir / "PidController.fmu", "controller")
+    step_with_rates.names = ["z"]
+    z, r, h = 0.13, 2.5, 1e-3
+    try:
+        slave.instantiate({}, 0.0, 1.0)
+        set_z, get, do_step = real_setter(slave, ["z"]), real_getter(slave, ["e_integral", "z_desired"]), \
+            stepper(slave)
+        for k in range(5):
+            set_z([z])
+            do_step(k * h, h)
+        before, z_desired = get()
+        step_with_rates(slave, do_step, set_z, 5 * h, h, [z], [r])
+        after, _ = get()
+    finally:
+        slave.close()
+    expected = h * (z - z_desired) + r * h * h / 2
+    assert after - before == pytest.approx(expected, rel=1e-12)
+    assert r * h * h / 2 > 1e-6 * expected  # the rate's share is far above the rounding
+
+
+@pytest.mark.parametrize("fmi, model, direction, variable, order, message", [
+    (2, "FlappingPlant", "set", "tau", 2, "order 2 for tau: only its first derivative is used"),
+    (2, "FlappingPlant", "set", "tau_cos", 1, "tau_cos is held over a step: its derivative cannot be used"),
+    (2, "FlappingPlant", "get", "z", 3, "order 3 for z is not one of 1 to 2"),
+    (2, "FlappingPlant", "get", "w", 2, "order 2 for w: only its first derivative is known"),
+    (2, "LightSensor", "get", "intensity", 1, "not provided (maxOutputDerivativeOrder is 0)"),
+    (3, "FlappingPlant", "get", "z", 3, "order 3 for z is not one of 1 to 2"),
+    (3, "EsController", "get", "tau", 2, "order 2 for tau: only its first derivative is known"),
+], ids=lambda v: str(v))
+def test_a_derivative_beyond_the_declared_order_is_an_error_with_a_message(native_fmu_dir, native3_fmu_dir, fmi,
+                                                                          model, direction, variable, order,
+                                                                          message):
+    """fmi2Error / fmi3Error and the reason logged, never a crash: the instance still frees cleanly."""
+    from hoverfmu.cosim.master.slave import FmuCallError
+
+    folder = native_fmu_dir if fmi == 2 else native3_fmu_dir
+    slave = FmuSlave(folder / f"{model}.fmu", "instance")
+    try:
+        slave.instantiate({}, 0.0, 1.0)
+        call = slave.prepared_derivatives(direction, [variable], [order], (ctypes.c_double * 1)(1.0))
+        with pytest.raises(FmuCallError) as raised:
+            call()
+        assert raised.value.status == 3 and message in raised.value.reason, str(raised.value)
+    finally:
+        slave.close()
 
 
 # --- 2. Model Exchange ---------------------------------------------------------------------
