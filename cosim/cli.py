@@ -92,6 +92,12 @@ def _tolerance_option(parser):
                              "the grid of --step; default: the fixed step")
 
 
+def _derivatives_option(parser):
+    parser.add_argument("--tolerance-derivatives", action="store_true", default=None, dest="tolerance_derivatives",
+                        help="with --tolerance: extrapolate the inputs with the FMUs' output derivatives, and pass "
+                             "FMI 2.0 input derivatives to the FMUs that interpolate them (docs/master.md)")
+
+
 def _native_option(parser):
     parser.add_argument("--native", action="store_true", default=None,
                         help="the native (C) FMUs instead of the pythonfmu ones")
@@ -179,6 +185,7 @@ def _make_parser():
                      help="run the plant's FMU as Co-Simulation (default) or as Model Exchange, integrated by the "
                      "master with CVODE (the native plant offers both)")
     _tolerance_option(run)
+    _derivatives_option(run)
     run.add_argument("--plot", action="store_true", help="also write plot.png (matplotlib: about 0.5 s more)")
     reference = commands.add_parser("reference", help="solve a scenario with the monolithic reference solver")
     _scenario_options(reference)
@@ -283,7 +290,7 @@ def _scenario(args):
     options = {name: getattr(args, name, None) for name in (
         "species", "coefficients", "controller", "objective", "pid_gains", "w0", "t_end", "step",
         "delay", "noise_var", "seed", "record_every", "wiring", "native", "fmi", "controller_fmu", "connect",
-        "interface", "light_z", "tolerance")}
+        "interface", "light_z", "tolerance", "tolerance_derivatives")}
     if options["controller_fmu"] is not None:
         options["controller_fmu"] = str(options["controller_fmu"])
         given = [name for name in OWN_CONTROLLER_ONLY if options[name] is not None]
@@ -341,9 +348,10 @@ def _run_system(args, solver):
         raise UsageError(f"{what} applies to scenarios; {args.scenario} is a system file, which names its own FMUs")
     try:
         with load_system(args.scenario, args.step, args.t_end, args.record_every, args.param,
-                         args.tolerance) as loaded:
+                         args.tolerance, args.tolerance_derivatives) as loaded:
             progress = _progress(step_count(loaded.t_end, loaded.step))
-            control = None if loaded.tolerance is None else StepControl(loaded.tolerance)
+            control = None if loaded.tolerance is None else StepControl(loaded.tolerance,
+                                                                        derivatives=loaded.tolerance_derivatives)
             result = simulate(loaded.system, loaded.fmu_paths, loaded.step, loaded.t_end, loaded.record_every,
                               progress, control=control)
             summary = summary_of(result, loaded)

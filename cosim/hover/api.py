@@ -26,7 +26,8 @@ def run(scenario: Scenario, fmu_dir: str | Path | None = None, progress: Callabl
     built on first use; ``scenario.kind`` picks the kind).  ``progress(steps_done)``
     is called every 1000 steps.  ``pool``: a
     :class:`~hoverfmu.cosim.master.execution.SlavePool` holding the FMUs loaded (many runs
-    in one process).  ``scenario.tolerance``: the adaptive step, its counts in the summary
+    in one process).  ``scenario.tolerance``: the adaptive step (``scenario.tolerance_derivatives``: with the
+    FMUs' input and output derivatives), its counts in the summary
     (``communication_steps``, ``rejected_steps``, ``smallest_step_s``, ``largest_step_s``).
     """
     setup = scenario.setup
@@ -34,7 +35,8 @@ def run(scenario: Scenario, fmu_dir: str | Path | None = None, progress: Callabl
     step = cast(float, scenario.step)  # None only before __post_init__ gives the controller's default step
     # hoverfmu's controllers extrapolate their sensed input over the step themselves: theirs is held as it is
     held = ("controller",) if scenario.controller_fmu is None else ()
-    control = None if scenario.tolerance is None else StepControl(scenario.tolerance, held=held)
+    control = None if scenario.tolerance is None else StepControl(scenario.tolerance, held=held,
+                                                                  derivatives=scenario.tolerance_derivatives)
     result = simulate(setup.system, paths, step, scenario.t_end, scenario.record_every, progress, pool,
                       control=control)
     summary = summarize(result, setup)

@@ -143,6 +143,7 @@ def summary_of(result, loaded):
             "components": {c.name: loaded.origins.get(c.name, str(loaded.fmu_paths.get(c.model, c.model)))
                            for c in loaded.system.components},
             **({"tolerance": loaded.tolerance, **result.step_control} if result.step_control else {}),
+            **({"tolerance_derivatives": True} if result.step_control and loaded.tolerance_derivatives else {}),
             "final": final}
 
 

@@ -79,7 +79,9 @@ class Scenario:
     ``native`` True).  ``interface`` "me" runs the plant's FMU as Model Exchange, integrated by the
     master (the native plant offers it), "cs" (default) as Co-Simulation.  ``tolerance`` runs the adaptive
     communication step (hoverfmu.cosim.master.step_control) recorded on the grid of ``step``; None (default)
-    the fixed step.
+    the fixed step.  ``tolerance_derivatives`` (with ``tolerance``): the adaptive step's input extrapolation uses
+    the FMUs' output derivatives and FMI 2.0 input derivatives where they give them (StepControl.derivatives;
+    default False).
 
     The resolved set-up is :attr:`setup` (made once, with the scenario).
     """
@@ -105,6 +107,7 @@ class Scenario:
     interface: str = "cs"
     light_z: float | None = None  # objective light: the source's altitude, m (None: light.DEFAULT_LIGHT_Z)
     tolerance: float | None = None  # None: the fixed step; else the adaptive step (step: the recorded grid)
+    tolerance_derivatives: bool = False  # the adaptive step: the FMUs' input and output derivatives
     if TYPE_CHECKING:  # set once in __post_init__; at run time not a field (the fields are the options)
         setup: "Setup" = field(init=False, repr=False, compare=False)
 
@@ -154,6 +157,10 @@ class Scenario:
             raise ScenarioError("params must be a table of NAME = VALUE")
         if self.tolerance is not None:
             object.__setattr__(self, "tolerance", check_tolerance(self.tolerance))
+        if not isinstance(self.tolerance_derivatives, bool):
+            raise ScenarioError(f"tolerance_derivatives must be true or false, got {self.tolerance_derivatives!r}")
+        if self.tolerance_derivatives and self.tolerance is None:
+            raise ScenarioError("tolerance_derivatives goes with tolerance (the adaptive step's input extrapolation)")
         self._check_controller_fmu()
         object.__setattr__(self, "setup", resolve(self))
 
@@ -201,7 +208,7 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The options as a dict; ``fmi`` only when it is not 2, ``interface`` only when it is not "cs" and
-        ``tolerance`` only when given, so
+        ``tolerance`` only when given (``tolerance_derivatives`` only when true), so
         that what records a scenario (summary.json, the sweep store's run ids, stored traces) stays as it was
         for FMI 2.0 Co-Simulation."""
         options = asdict(self)
@@ -213,6 +220,8 @@ class Scenario:
             del options["light_z"]
         if options["tolerance"] is None:  # the fixed step: as it was recorded before the adaptive one ran
             del options["tolerance"]
+        if not options["tolerance_derivatives"]:  # as it was recorded before the derivatives
+            del options["tolerance_derivatives"]
         if options["controller_fmu"] is None:  # hoverfmu's own controller: as it was recorded before
             del options["controller_fmu"], options["connect"]
         else:  # one text, so that a sweep's table holds it in one column

@@ -35,6 +35,7 @@ class LoadedSystem:
     origins: dict = field(default_factory=dict)  # component -> where its FMU came from (file, or archive member)
     step_from: str = "the file"  # where ``step`` comes from: the file, --step, or a default (system_files)
     tolerance: float | None = None  # the adaptive step's (hoverfmu.cosim.master.step_control); None: fixed step
+    tolerance_derivatives: bool = False  # the adaptive step's input extrapolation: the FMUs' derivatives
     _folder: str | None = field(default=None, repr=False)
 
     def close(self):

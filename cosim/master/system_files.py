@@ -15,6 +15,7 @@ A TOML system file::
     step = 2e-3              # s, the communication step
     record_every = 1         # optional
     tolerance = 1e-4         # optional: the adaptive step, recorded on the grid of step
+    tolerance_derivatives = true  # optional, with tolerance: the FMUs' input and output derivatives (default false)
 
     [components.plant]       # evaluated in the order listed
     fmu = "fmus/FlappingPlant.fmu"          # relative to this file
@@ -91,9 +92,10 @@ def is_system_file(path: str | Path) -> bool:
 
 def load_system(path: str | Path, step: float | None = None, t_end: float | None = None,
                 record_every: int | None = None, params: Iterable[tuple[str, str]] = (),
-                tolerance: float | None = None) -> LoadedSystem:
-    """The :class:`LoadedSystem` of a TOML or SSP file; ``step``, ``t_end``, ``record_every`` and ``tolerance``
-    (the command line's) win over the file's, ``params`` [("component.name", text)] over its parameters.
+                tolerance: float | None = None, tolerance_derivatives: bool | None = None) -> LoadedSystem:
+    """The :class:`LoadedSystem` of a TOML or SSP file; ``step``, ``t_end``, ``record_every``, ``tolerance`` and
+    ``tolerance_derivatives`` (the command line's) win over the file's, ``params`` [("component.name", text)] over
+    its parameters.
 
     Raises :class:`SystemFileError` when the file is wrong or incomplete (no step, no stop time).
     """
@@ -106,6 +108,10 @@ def load_system(path: str | Path, step: float | None = None, t_end: float | None
         loaded.record_every = record_every if record_every is not None else loaded.record_every
         if tolerance is not None:
             loaded.tolerance = _tolerance(tolerance, "--tolerance")
+        if tolerance_derivatives is not None:
+            loaded.tolerance_derivatives = tolerance_derivatives
+        if loaded.tolerance_derivatives and loaded.tolerance is None:
+            raise SystemFileError(f"{path.name}: tolerance_derivatives goes with a tolerance (the adaptive step)")
         if loaded.step is None and loaded.t_end is not None:
             loaded.step, loaded.step_from = default_step(loaded)
         _check_experiment(loaded)
@@ -170,7 +176,7 @@ def _check_experiment(loaded):
 # --- TOML ------------------------------------------------------------------------------------
 
 TOML_TABLES = ("experiment", "components", "connections", "record", "bounds")
-EXPERIMENT_KEYS = ("start_time", "stop_time", "step", "record_every", "tolerance")
+EXPERIMENT_KEYS = ("start_time", "stop_time", "step", "record_every", "tolerance", "tolerance_derivatives")
 COMPONENT_KEYS = ("fmu", "parameters", "interface")
 INTERFACES = ("cs", "me")
 CONNECTION_KEYS = ("from", "to", "delay", "noise")
@@ -270,6 +276,12 @@ def load_toml_system(path):
                           experiment.get("record_every", 1))
     if "tolerance" in experiment:
         loaded.tolerance = _tolerance(experiment["tolerance"], f"[experiment] of {name}")
+    if "tolerance_derivatives" in experiment:
+        value = experiment["tolerance_derivatives"]
+        if not isinstance(value, bool):
+            raise SystemFileError(f"[experiment] of {name}: tolerance_derivatives must be true or false, got "
+                                  f"{value!r}")
+        loaded.tolerance_derivatives = value
     return loaded
 
 
