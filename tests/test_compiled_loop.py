@@ -120,6 +120,13 @@ ADAPTIVE_CASES = {
                                order=2),
     "bound left": dict(scenario=dict(t_end=2.0, **CASES["bound left"]), tolerance=1e-3, order=1),
     "non-finite state": dict(scenario=dict(t_end=2.0, **CASES["non-finite state"]), tolerance=1e-3, order=2),
+    # the output derivatives and FMI 2.0 input derivatives (StepControl.derivatives): the tau wiring interpolates
+    # both ways, the harmonic one the controller's z only, the PID its z; order 2 reads z's second derivative
+    "tau, derivatives": dict(scenario=dict(wiring="tau", t_end=0.5), tolerance=1e-3, order=1, derivatives=True),
+    "order 2, derivatives, decimated": dict(scenario=dict(wiring="tau", t_end=0.5, step=5e-4, record_every=3),
+                                            tolerance=1e-5, order=2, derivatives=True),
+    "es, derivatives": dict(scenario=dict(t_end=0.5), tolerance=1e-4, order=2, derivatives=True),
+    "pid, derivatives": dict(scenario=dict(controller="pid", t_end=0.5), tolerance=1e-4, order=1, derivatives=True),
 }
 
 
@@ -153,10 +160,15 @@ def test_the_compiled_adaptive_loop_gives_the_python_loops_run(native_fmu_dir, c
     spec = ADAPTIVE_CASES[case]
     scenario = Scenario(native=True, **spec["scenario"])
     paths = fmu_paths(native_fmu_dir, scenario.setup.models, scenario.kind)
-    control = StepControl(spec["tolerance"], order=spec["order"], held=("controller",))  # as hover.api.run
+    control = StepControl(spec["tolerance"], order=spec["order"], held=("controller",),  # as hover.api.run
+                          derivatives=spec.get("derivatives", False))
     python, compiled_ = both_adaptive_loops(scenario.setup.system, paths, scenario.step, scenario.t_end, control,
                                             scenario.record_every, monkeypatch)
     assert_same_adaptive_run(python, compiled_)
+    if control.derivatives:  # they were used: the run is not the one without them
+        plain = simulate(scenario.setup.system, paths, scenario.step, scenario.t_end, scenario.record_every,
+                         control=StepControl(spec["tolerance"], order=spec["order"], held=("controller",)))
+        assert not np.array_equal(plain.data, python[0].data)
     result = python[0]
     if case in ("bound left", "non-finite state"):
         assert result.status == "diverged" and result.failed_at_s is not None
@@ -164,6 +176,21 @@ def test_the_compiled_adaptive_loop_gives_the_python_loops_run(native_fmu_dir, c
         assert result.status == "ok" and result.step_control["communication_steps"] > scenario.t_end / scenario.step
     if case == "order 2, decimated":
         assert python[1] == [1000, 1000]
+
+
+def test_the_compiled_adaptive_loop_with_fmi3_output_derivatives_gives_the_python_loops_run(native3_fmu_dir,
+                                                                                         monkeypatch):
+    """FMI 3.0: fmi3GetOutputDerivatives' values in the extrapolation (no input derivatives in FMI 3.0)."""
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.master.step_control import StepControl
+
+    scenario = Scenario(fmi=3, wiring="tau", t_end=0.5)
+    paths = fmu_paths(native3_fmu_dir, scenario.setup.models, scenario.kind)
+    control = StepControl(1e-4, order=2, held=("controller",), derivatives=True)
+    python, compiled_ = both_adaptive_loops(scenario.setup.system, paths, scenario.step, scenario.t_end, control,
+                                            1, monkeypatch)
+    assert_same_adaptive_run(python, compiled_)
+    assert python[0].status == "ok"
 
 
 @pytest.fixture(scope="module")

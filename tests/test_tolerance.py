@@ -73,7 +73,9 @@ def test_summary_json_reports_the_steps(native_fmu_dir, tmp_path):
 
 
 @pytest.mark.parametrize("arguments", [["--tolerance", "0"], ["--tolerance", "-1e-3"], ["--tolerance", "inf"],
-                                       ["--tolerance", "nan"], ["--tolerance", "1e-3", "--delay", "0.01"]],
+                                       ["--tolerance", "nan"], ["--tolerance", "1e-3", "--delay", "0.01"],
+                                       ["--tolerance-derivatives"],
+                                       ["--tolerance", "1e-3", "--tolerance-derivatives=yes"]],
                          ids=lambda a: " ".join(a))
 def test_bad_tolerance_exits_2_with_one_line_and_writes_nothing(native_fmu_dir, tmp_path, capsys, arguments):
     out = tmp_path / "out"
@@ -105,3 +107,61 @@ def test_doubling_on_an_fmu_without_state_is_refused_before_it_runs(tmp_path):
         simulate(system, paths, 0.01, 0.1, control=StepControl(1e-4, "doubling"))
     result = simulate(system, paths, 0.01, 1.0, control=StepControl(1e-4))  # the extrapolation estimate runs
     assert result.status == "ok" and result.step_control["communication_steps"] > 100
+
+
+def test_derivatives_reach_the_run_from_the_command_line(native_fmu_dir, tmp_path):
+    """run --tolerance-derivatives: the scenario records it, and the run is not the one without it (fewer steps
+    on the tau wiring, docs/master.md); without the flag the summary's scenario has no such key."""
+    summaries = {}
+    for flag in ([], ["--tolerance-derivatives"]):
+        out = tmp_path / f"out{len(flag)}"
+        assert main(["run", "--wiring", "tau", "--t-end", "0.2", "--step", "0.01", "--tolerance", "1e-3", *flag,
+                     "--native", "--fmu-dir", str(native_fmu_dir), "--out", str(out)]) == 0
+        summaries[bool(flag)] = json.loads((out / "summary.json").read_text())
+    assert "tolerance_derivatives" not in summaries[False]["scenario"]
+    assert summaries[True]["scenario"]["tolerance_derivatives"] is True
+    assert summaries[True]["communication_steps"] < summaries[False]["communication_steps"]
+
+
+@pytest.mark.parametrize("where", ["scenario", "system"])
+def test_a_bad_derivatives_value_in_a_file_exits_2_with_one_line(native_fmu_dir, tmp_path, capsys, where):
+    """tolerance_derivatives = "yes" in a scenario file, or in a system file's [experiment]: one line, exit 2."""
+    path = tmp_path / f"{where}.toml"
+    if where == "scenario":
+        path.write_text('wiring = "tau"\nt_end = 0.1\ntolerance = 1e-3\ntolerance_derivatives = "yes"\n')
+        options = ["--native", "--fmu-dir", str(native_fmu_dir)]
+    else:
+        path.write_text(f"""[experiment]
+stop_time = 0.1
+step = 0.01
+tolerance = 1e-3
+tolerance_derivatives = "yes"
+
+[components.plant]
+fmu = "{native_fmu_dir / 'FlappingPlant.fmu'}"
+
+[components.controller]
+fmu = "{native_fmu_dir / 'EsController.fmu'}"
+
+[[connections]]
+from = "plant.z"
+to = "controller.z"
+
+[[connections]]
+from = "controller.tau"
+to = "plant.tau"
+""")
+        options = []
+    out = tmp_path / "out"
+    assert main(["run", str(path), *options, "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("hoverfmu: error: ") and error.count("\n") == 1, error
+    assert "tolerance_derivatives must be true or false" in error and not out.exists()
+
+
+def test_step_control_refuses_derivatives_it_cannot_use():
+    with pytest.raises(ToleranceError, match="derivatives must be true or false"):
+        StepControl(1e-3, derivatives="yes")
+    with pytest.raises(ToleranceError, match="need an order of 1 or 2"):
+        StepControl(1e-3, "doubling", order=0, derivatives=True)
+    assert StepControl(1e-3).derivatives is False  # off by default
