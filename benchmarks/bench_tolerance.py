@@ -14,10 +14,16 @@
    (20 s, which sees the inputs only) and the doubling estimate (--doubling-t-end: it repeats steps from the
    FMU's saved state, so it sees the FMU's own integration error; its steps grow as 1 / tolerance).
 
+3. The insect loop (tau wiring) at one tolerance (--derivatives-tolerance, default 1e-3; orders 1 and 2) without
+   and with the FMUs' derivatives (StepControl.derivatives: the plant's z, w and the controller's tau from
+   fmi2GetRealOutputDerivatives, set as fmi2SetRealInputDerivatives where the target interpolates): steps, error
+   against the reference solver and wall time (the best of --repeat runs, the compiled adaptive loop), each as
+   the ratio with / without, in the same run.
+
 With --smoke: 0.2 s of each (the doubling Oscillators 0.25 s), one tolerance: that it runs, not what it finds.
 
 Usage: python benchmarks/bench_tolerance.py [--kind native|pythonfmu] [--t-end 10] [--sweep-t-end 2]
-       [--doubling-t-end 2] [--smoke] [--fmu-dir KIND=DIR]
+       [--doubling-t-end 2] [--derivatives-tolerance 1e-3] [--repeat 5] [--smoke] [--fmu-dir KIND=DIR]
 """
 
 import argparse
@@ -76,6 +82,36 @@ def insect_rows(kind, fmu_dir, t_end, tolerances, doubling_tolerance):
                      stats["smallest_step_s"], stats["largest_step_s"], relative_error(result.column("z"), z_ref),
                      result.wall_time_s, tol))
     return rows
+
+
+def derivative_rows(kind, fmu_dir, t_end, tol, repeat):
+    """[(label, steps, rejected, smallest, largest, error, wall s, tolerance)] of the tau-wired loop at ``tol``,
+    orders 1 and 2, each without and with the derivatives (the wall time: the best of ``repeat`` runs)."""
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+
+    base = Scenario(wiring="tau", t_end=t_end, native=kind.native)
+    ref, _ = reference(base.with_options(step=GRID / 10, record_every=10))
+    z_ref = ref.column("z")
+    scenario = base.with_options(step=GRID, record_every=1, tolerance=tol)
+    paths = fmu_paths(fmu_dir, scenario.setup.models, scenario.kind)
+    rows = []
+    for order in (1, 2):
+        for derivatives in (False, True):
+            control = StepControl(tol, order=order, held=("controller",), derivatives=derivatives)
+            results = [simulate(scenario.setup.system, paths, GRID, t_end, 1, control=control)
+                       for _ in range(repeat)]
+            result, stats = results[0], results[0].step_control
+            rows.append((f"order {order}{', derivatives' if derivatives else ''}", stats["communication_steps"],
+                         stats["rejected_steps"], stats["smallest_step_s"], stats["largest_step_s"],
+                         relative_error(result.column("z"), z_ref), min(r.wall_time_s for r in results), tol))
+    return rows
+
+
+def derivative_ratios(rows):
+    """Each run with derivatives against the one without (the row before it), as ratios of the same run."""
+    for without, with_ in zip(rows[::2], rows[1::2]):
+        print(f"  {with_[0]} / {without[0]}: steps {with_[1] / without[1]:.3f}, error {with_[5] / without[5]:.2f}, "
+              f"wall {with_[6] / without[6]:.2f}")
 
 
 def oscillator_system():
@@ -156,6 +192,10 @@ def main():
     parser.add_argument("--doubling-t-end", type=float, default=2.0,
                         help="s of the Oscillators with the doubling estimate, a multiple of 1/64 (default 2; a "
                              "first-order FMU: steps grow as 1 / tolerance, 1e-6 takes minutes in the Python loop)")
+    parser.add_argument("--derivatives-tolerance", type=float, default=1e-3,
+                        help="the tolerance of the runs without and with derivatives (default 1e-3)")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="runs of each without / with derivatives, the best wall time kept (default 5)")
     parser.add_argument("--smoke", action="store_true", help="0.2 s of each at one tolerance: that it runs")
     add_fmu_dir_option(parser, ("native", "pythonfmu"))
     args = parser.parse_args()
@@ -173,6 +213,10 @@ def main():
     rows = insect_rows(kind, fmu_dir, sweep_t_end, tolerances, None)
     print_rows(title.format(sweep_t_end), rows)
     targets(rows)
+    rows = derivative_rows(kind, fmu_dir, t_end, args.derivatives_tolerance, 1 if args.smoke else args.repeat)
+    print_rows(f"insect loop, tau wiring, {t_end:g} s, tolerance {args.derivatives_tolerance:g}: without and with "
+               f"the FMUs' derivatives (wall: best of {1 if args.smoke else args.repeat})", rows)
+    derivative_ratios(rows)
     sys.path.insert(0, str(REPO / "tests"))
     import third_party
 
