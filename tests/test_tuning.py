@@ -370,6 +370,31 @@ def test_cmaes_restarts_converges_and_resumes_bit_for_bit(tmp_path):
     assert tune(1).evaluations[0] != whole.evaluations[0]
 
 
+def test_cmaes_alternates_global_and_local_runs_the_same_way_for_a_seed():
+    """The restart schedule: a global run from the first Sobol point, then a local run from the best so far (which
+    that run found) with the first population and the small step size, then a global run with twice the
+    population from the next Sobol point; a seed gives the same schedule and candidates again, another seed
+    other ones."""
+    def schedule(seed):
+        state = search.SearchState({}, search.new_search("cmaes", "log", 6, seed, paper.GA_BOUNDS))
+        cma, starts = state.search.search, []
+        while len(cma.runs) < 3:
+            runs = len(cma.runs)
+            state.advance(synthetic(paper.GA_PID_GAINS["cranefly"]), search.Budget(6, 10 ** 4, 10 ** 4), False)
+            if len(cma.runs) > runs:  # a run started in this generation: from where, and the best so far then
+                starts.append((np.array(cma.es.x0, dtype=float), cma.best[1].copy()))
+        return cma, state.evaluations, starts
+    cma, evaluations, starts = schedule(0)
+    assert [run[:3] for run in cma.runs] == [("global", 6, search.CmaSearch.SIGMA0),
+                                             ("local", 6, search.CmaSearch.SIGMA_LOCAL),
+                                             ("global", 12, search.CmaSearch.SIGMA0)]
+    assert 0 == cma.runs[0][3] < cma.runs[1][3] < cma.runs[2][3] == len(evaluations)
+    (local_start, best), (global_start, _) = starts
+    assert np.array_equal(local_start, best) and np.array_equal(global_start, cma.starts[1])
+    again, other = schedule(0), schedule(1)
+    assert again[0].runs == cma.runs and again[1] == evaluations and other[1][0] != evaluations[0]
+
+
 def test_cmaes_tuning_resumes_to_the_uninterrupted_gains(client, native_hash, tmp_path):
     """tune-pid's default search on the FMUs: interrupted after generation 2 and resumed from its checkpoint, the
     record of an uninterrupted tuning, bit for bit; every candidate within the bounds and run to its end."""

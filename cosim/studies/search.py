@@ -100,7 +100,7 @@ class Budget:
 
 AUTHORS_BUDGET = Budget(50, 300, 50)
 """MATLAB ga's defaults for three variables, as the paper's authors tuned the PID: the budget of the GA and DE."""
-CMAES_BUDGET = Budget(10, 1000, 150, evaluations=4000)
+CMAES_BUDGET = Budget(10, 1000, 150, evaluations=3000)
 """The default of ``tune-pid`` (CMA-ES in log gains): a first population of 10, doubled at each restart, at
 most 4000 evaluations, stopping after 150 generations without improvement of the best (docs/tuning.md)."""
 
@@ -360,51 +360,90 @@ class GenerationMap:
 
 class CmaSearch:
     """CMA-ES (Hansen's ``cma``, the engine of pymoo's CMAES) over the box ``bounds`` = (lows, highs), scaled to
-    the unit cube, with IPOP restarts: when a run meets one of cma's stopping criteria (its step size or its
-    spread of costs has shrunk below :data:`TOLX` or :data:`TOLFUN`, stagnation, ...) a new run starts from a
-    point drawn uniformly in the box, with twice the population.  Runs start with a step size of
-    :data:`SIGMA0` of the box's side; the first run has ``popsize`` candidates a generation.  One generation
-    per :meth:`step`; picklable for checkpoints.
+    the unit cube, with restarts of two kinds, one run after the other (one generation per :meth:`step`;
+    picklable for checkpoints):
 
-    All random numbers (the start points and cma's normal samples, through its ``randn`` option) come from one
-    numpy Generator seeded with ``seed`` and held in the search, so a checkpoint holds them too (cma's own seed
-    would seed numpy's global generator, which a checkpoint does not hold).  pymoo's ``CMAES`` runs cma's
+    * **global** runs (IPOP): from the next point of a scrambled Sobol sequence over the cube (space-filling:
+      no two start points close), with a step size of :data:`SIGMA0` of the box's side and a population of
+      ``popsize`` doubled at each global run;
+    * **local** runs: after a global run that found a new best so far, one run from that best with the
+      first population and a small step size (:data:`SIGMA_LOCAL`).  A global run converges where most of its
+      population went; its best candidate can lie elsewhere (in a narrow basin next to gains that diverge, which
+      the run's mean avoids), and a run started there finds that basin's minimum.  Only global runs' bests are
+      refined, so local runs cannot hold the budget from global ones (as in BIPOP-CMA-ES, small and large
+      runs alternate; here the small ones start at the best so far instead of a random point).
+
+    A run ends when it meets one of cma's stopping criteria (its steps below :data:`TOLX` of the side, its
+    costs spreading by less than :data:`TOLFUN`, stagnation, ...).  :attr:`runs` records (kind, population,
+    step size, evaluations before it) of every run started.
+
+    All random numbers (the Sobol scrambling and cma's normal samples, through its ``randn`` option) come from
+    one numpy Generator seeded with ``seed`` and held in the search, so a checkpoint holds them too (cma's own
+    seed would seed numpy's global generator, which a checkpoint does not hold).  pymoo's ``CMAES`` runs cma's
     ``fmin`` as a generator, which cannot be pickled, hence cma's ask and tell here.
 
     No early stopping: CMA-ES weighs the ranks of all candidates of a generation, so a candidate's cost
     cannot be cut short without changing the search.  Failed runs end where they diverge.
     """
 
-    name = "CMA-ES (cma) with IPOP restarts"
+    name = "CMA-ES (cma) with global (IPOP, Sobol starts) and local restarts"
     SIGMA0 = 0.25
-    """Initial step size of each run, a share of the box's side (cma's advice: a quarter of the range)."""
+    """Initial step size of a global run, a share of the box's side (cma's advice: a quarter of the range)."""
+    SIGMA_LOCAL = 0.01
+    """Initial step size of a local run, a share of the box's side (in log gains: 0.04 decades, 10 %)."""
     TOLX = 1e-4
     """A run stops once its steps are below this share of the box's side (in log gains: 4e-4 decades)."""
     TOLFUN = 1e-9
     """... or once its costs spread by less than this, m^2."""
     INCPOPSIZE = 2
+    STARTS_LOG2 = 6
+    """2^6 Sobol start points: more global runs than any budget of doubling populations holds."""
 
     def __init__(self, popsize, seed, bounds):
+        from scipy.stats import qmc
+
         self.lows, self.highs = (np.array(b, dtype=float) for b in bounds)
         self.rng = np.random.default_rng(seed)
-        self.popsize, self.runs, self.es = popsize, 0, None
+        self.starts = qmc.Sobol(len(self.lows), rng=self.rng).random_base2(self.STARTS_LOG2)
+        self.popsize, self.es = popsize, None
+        self.best = None  # (cost, point in the unit cube) of the best candidate so far
+        self.unrefined = False  # a global run found a best so far that no local run has started from
+        self.runs, self.evaluated = [], 0
         self.start_run()
 
+    @property
+    def global_runs(self):
+        return sum(1 for kind, *_ in self.runs if kind == "global")
+
     def start_run(self):
+        """A local run from the best so far if a global run found it, else the next global run."""
         import cma
 
-        population = self.popsize * self.INCPOPSIZE ** self.runs
+        if self.unrefined:
+            kind, population, sigma, start = "local", self.popsize, self.SIGMA_LOCAL, self.best[1]
+            self.unrefined = False
+        else:
+            kind, sigma = "global", self.SIGMA0
+            population = self.popsize * self.INCPOPSIZE ** self.global_runs
+            start = self.starts[self.global_runs % len(self.starts)]
         options = dict(popsize=population, bounds=[0.0, 1.0], seed=float("nan"), randn=NormalSamples(self.rng),
                        tolx=self.TOLX, tolfun=self.TOLFUN, verbose=-9, verb_disp=0, verb_log=0)
-        self.es = cma.CMAEvolutionStrategy(self.rng.uniform(size=len(self.lows)), self.SIGMA0, options)
-        self.runs += 1
+        self.es = cma.CMAEvolutionStrategy(np.array(start, dtype=float), sigma, options)
+        self.runs.append((kind, population, sigma, self.evaluated))
 
     def step(self, evaluate, early_stop):
         """Ask, evaluate with ``evaluate`` (no early stopping) and tell one generation; return (candidates, rows)."""
-        unit = self.es.ask()
-        candidates = [tuple(map(float, self.lows + np.clip(x, 0.0, 1.0) * (self.highs - self.lows))) for x in unit]
+        asked = self.es.ask()
+        unit = [np.clip(x, 0.0, 1.0) for x in asked]  # within the bounds already (cma's BoundTransform)
+        candidates = [tuple(map(float, self.lows + x * (self.highs - self.lows))) for x in unit]
         rows = evaluate(candidates, [math.inf] * len(candidates))
-        self.es.tell(unit, [row[0] for row in rows])
+        costs = [row[0] for row in rows]
+        self.es.tell(asked, costs)
+        self.evaluated += len(costs)
+        best = int(np.argmin(costs))
+        if self.best is None or costs[best] < self.best[0]:
+            self.best = (float(costs[best]), unit[best].copy())
+            self.unrefined = self.unrefined or self.runs[-1][0] == "global"
         if self.es.stop():
             self.start_run()
         return candidates, rows
