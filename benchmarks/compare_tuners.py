@@ -3,14 +3,14 @@ and CMA-ES in log10 gains.
 
 Every search is ``hoverfmu.cosim.studies.tuning.tune_pid`` (``--searches``, of
 ``ga`` (pymoo's GA in the gains: the authors' procedure), ``ga-log``, ``de-log``
-(scipy's differential evolution), ``cmaes`` (CMA-ES with IPOP restarts in
-log10 gains: tune-pid's default)) on the same problem: the paper's bounds and
+(scipy's differential evolution), ``cmaes`` (CMA-ES with global and local restarts
+in log10 gains: tune-pid's default)) on the same problem: the paper's bounds and
 cost (10 s runs at the PID's default step, native FMUs).  The GA and DE run
 the authors' budget by default (a population of 50, up to 300 generations
 after the initial population, stopping after 50 generations without an
 improvement of more than 1e-6 relative; --popsize, --maxiter, --stall set
 another), with early stopping (which changes none of their decisions; see the
-search module's docstring); CMA-ES its own (search.CMAES_BUDGET: at most 4000
+search module's docstring); CMA-ES its own (search.CMAES_BUDGET: at most 3000
 evaluations; --cma-evaluations sets another), without.  Differential evolution is scipy's with its
 defaults (best1bin, mutation dithered in (0.5, 1), recombination 0.7),
 ``updating="deferred"``, no polish, started from a Latin hypercube of exactly
@@ -28,7 +28,7 @@ paper's (``tuning.cost_along``) into ``--out``/<case>/landscape.csv and .png.
 
 Usage: python benchmarks/compare_tuners.py [--cases cranefly:0.2,hawkmoth:-0.2,hawkmoth:-0.3] [--seeds 0]
        [--searches ga,ga-log,de-log,cmaes] [--workers 2] [--out out/compare-tuners] [--landscape]
-       [--popsize 50 --maxiter 300 --stall 50] [--cma-evaluations 4000] [--smoke] [--fmu-dir native=DIR]
+       [--popsize 50 --maxiter 300 --stall 50] [--cma-evaluations 3000] [--smoke] [--fmu-dir native=DIR]
 (--out gets a folder per budget; --smoke: hawkmoth at w0 = 0.2, seed 0, population 5, 1 generation, 1 worker,
 the landscape at 3 points: that it runs, not what it finds; options given with --smoke still count)
 """

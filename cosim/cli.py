@@ -205,13 +205,13 @@ def _make_parser():
     tune.add_argument("--w0", type=_number, default=0.2, help="initial vertical velocity, m/s (default 0.2)")
     _budget_options(tune, "; --algorithm cmaes: 10, 1000, 150, see docs/tuning.md")
     tune.add_argument("--algorithm", choices=("cmaes", "ga", "de"), default="cmaes",
-                      help="cmaes: CMA-ES with restarts in log10 gains, at most 4000 evaluations (default); ga: "
+                      help="cmaes: CMA-ES with restarts in log10 gains, at most 3000 evaluations (default); ga: "
                       "pymoo's genetic algorithm in the gains, the authors' procedure and budget; de: scipy's "
                       "differential evolution in log10 gains, the authors' budget")
     tune.add_argument("--space", choices=("linear", "log"), default=None,
                       help="search the gains (linear) or their log10 (default: linear for ga, log for the others)")
     tune.add_argument("--evaluations", type=_positive_integer, default=None,
-                      help="stop after about this many evaluations (default: 4000 for cmaes, none for ga and de)")
+                      help="stop after about this many evaluations (default: 3000 for cmaes, none for ga and de)")
     tune.add_argument("--seed", type=_integer, default=0, help="seed of the search (default 0)")
     tune.add_argument("--t-end", type=_number, dest="t_end", default=10.0,
                       help="length of each cost run, s (default 10, as the paper)")

@@ -101,8 +101,8 @@ class Budget:
 AUTHORS_BUDGET = Budget(50, 300, 50)
 """MATLAB ga's defaults for three variables, as the paper's authors tuned the PID: the budget of the GA and DE."""
 CMAES_BUDGET = Budget(10, 1000, 150, evaluations=3000)
-"""The default of ``tune-pid`` (CMA-ES in log gains): a first population of 10, doubled at each restart, at
-most 4000 evaluations, stopping after 150 generations without improvement of the best (docs/tuning.md)."""
+"""The default of ``tune-pid`` (CMA-ES in log gains): a first population of 10, doubled at each global run, at
+most 3000 evaluations, stopping after 150 generations without improvement of the best (docs/tuning.md)."""
 
 
 def failure_cost(t_end, step, failed_at=None):

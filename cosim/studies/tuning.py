@@ -21,9 +21,10 @@ stopping and checkpoints:
   diverge (a PID whose U turns negative lifts the body ever harder, lift
   growing with U^2), and the grading tells the search which failures are
   nearer to stable.
-* **algorithm**: ``tune-pid``'s default is CMA-ES with IPOP restarts in
-  log10 gains (:data:`hoverfmu.cosim.studies.search.CMAES_BUDGET`: at most
-  4000 evaluations); ``algorithm="ga"`` (this function's default, which
+* **algorithm**: ``tune-pid``'s default is CMA-ES with global (IPOP) and
+  local restarts in log10 gains (:class:`~hoverfmu.cosim.studies.search.CmaSearch`,
+  :data:`~hoverfmu.cosim.studies.search.CMAES_BUDGET`: at most 3000
+  evaluations); ``algorithm="ga"`` (this function's default, which
   ``reproduce`` runs) is the authors' procedure: the GA in the gains
   themselves at their budget; ``"de"``: differential evolution in log10 gains
   (docs/tuning.md; ``benchmarks/compare_tuners.py``).
