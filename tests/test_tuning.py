@@ -372,9 +372,9 @@ def test_cmaes_restarts_converges_and_resumes_bit_for_bit(tmp_path):
 
 def test_cmaes_alternates_global_and_local_runs_the_same_way_for_a_seed():
     """The restart schedule: a global run from the first Sobol point, then a local run from the best so far (which
-    that run found) with the first population and the small step size, then a global run with twice the
-    population from the next Sobol point; a seed gives the same schedule and candidates again, another seed
-    other ones."""
+    that run found) with the first population, the small step size and the finer stopping step, then a global
+    run with twice the population from the next Sobol point; a seed gives the same schedule and candidates
+    again, another seed other ones."""
     def schedule(seed):
         state = search.SearchState({}, search.new_search("cmaes", "log", 6, seed, paper.GA_BOUNDS))
         cma, starts = state.search.search, []
@@ -382,15 +382,16 @@ def test_cmaes_alternates_global_and_local_runs_the_same_way_for_a_seed():
             runs = len(cma.runs)
             state.advance(synthetic(paper.GA_PID_GAINS["cranefly"]), search.Budget(6, 10 ** 4, 10 ** 4), False)
             if len(cma.runs) > runs:  # a run started in this generation: from where, and the best so far then
-                starts.append((np.array(cma.es.x0, dtype=float), cma.best[1].copy()))
+                starts.append((np.array(cma.es.x0, dtype=float), cma.best[1].copy(), cma.es.opts["tolx"]))
         return cma, state.evaluations, starts
     cma, evaluations, starts = schedule(0)
     assert [run[:3] for run in cma.runs] == [("global", 6, search.CmaSearch.SIGMA0),
                                              ("local", 6, search.CmaSearch.SIGMA_LOCAL),
                                              ("global", 12, search.CmaSearch.SIGMA0)]
     assert 0 == cma.runs[0][3] < cma.runs[1][3] < cma.runs[2][3] == len(evaluations)
-    (local_start, best), (global_start, _) = starts
+    (local_start, best, local_tolx), (global_start, _, global_tolx) = starts
     assert np.array_equal(local_start, best) and np.array_equal(global_start, cma.starts[1])
+    assert (local_tolx, global_tolx) == (search.CmaSearch.TOLX_LOCAL, search.CmaSearch.TOLX)
     again, other = schedule(0), schedule(1)
     assert again[0].runs == cma.runs and again[1] == evaluations and other[1][0] != evaluations[0]
 

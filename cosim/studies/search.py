@@ -373,9 +373,9 @@ class CmaSearch:
       refined, so local runs cannot hold the budget from global ones (as in BIPOP-CMA-ES, small and large
       runs alternate; here the small ones start at the best so far instead of a random point).
 
-    A run ends when it meets one of cma's stopping criteria (its steps below :data:`TOLX` of the side, its
-    costs spreading by less than :data:`TOLFUN`, stagnation, ...).  :attr:`runs` records (kind, population,
-    step size, evaluations before it) of every run started.
+    A run ends when it meets one of cma's stopping criteria (its steps below :data:`TOLX` of the side, for a local
+    run :data:`TOLX_LOCAL`; its costs spreading by less than :data:`TOLFUN`; stagnation, ...).  :attr:`runs`
+    records (kind, population, step size, evaluations before it) of every run started.
 
     All random numbers (the Sobol scrambling and cma's normal samples, through its ``randn`` option) come from
     one numpy Generator seeded with ``seed`` and held in the search, so a checkpoint holds them too (cma's own
@@ -392,7 +392,10 @@ class CmaSearch:
     SIGMA_LOCAL = 0.01
     """Initial step size of a local run, a share of the box's side (in log gains: 0.04 decades, 10 %)."""
     TOLX = 1e-4
-    """A run stops once its steps are below this share of the box's side (in log gains: 4e-4 decades)."""
+    """A global run stops once its steps are below this share of the box's side (in log gains: 4e-4 decades)."""
+    TOLX_LOCAL = 1e-6
+    """... a local run once below this (4e-6 decades, 1e-5 relative in the gains): where the paper's gains lie at
+    a minimum (hawkmoth w0 = -0.2, -0.3), costs 2e-8 relative apart are 1e-5 apart in the gains."""
     TOLFUN = 1e-9
     """... or once its costs spread by less than this, m^2."""
     INCPOPSIZE = 2
@@ -421,13 +424,13 @@ class CmaSearch:
 
         if self.unrefined:
             kind, population, sigma, start = "local", self.popsize, self.SIGMA_LOCAL, self.best[1]
-            self.unrefined = False
+            self.unrefined, tolx = False, self.TOLX_LOCAL
         else:
-            kind, sigma = "global", self.SIGMA0
+            kind, sigma, tolx = "global", self.SIGMA0, self.TOLX
             population = self.popsize * self.INCPOPSIZE ** self.global_runs
             start = self.starts[self.global_runs % len(self.starts)]
         options = dict(popsize=population, bounds=[0.0, 1.0], seed=float("nan"), randn=NormalSamples(self.rng),
-                       tolx=self.TOLX, tolfun=self.TOLFUN, verbose=-9, verb_disp=0, verb_log=0)
+                       tolx=tolx, tolfun=self.TOLFUN, verbose=-9, verb_disp=0, verb_log=0)
         self.es = cma.CMAEvolutionStrategy(np.array(start, dtype=float), sigma, options)
         self.runs.append((kind, population, sigma, self.evaluated))
 
