@@ -87,7 +87,7 @@ def insect_rows(kind, fmu_dir, t_end, tolerances, doubling_tolerance):
 def derivative_rows(kind, fmu_dir, t_end, tol, repeat):
     """[(label, steps, rejected, smallest, largest, error, wall s, tolerance)] of the tau-wired loop at ``tol``,
     orders 1 and 2, each without and with the derivatives (the wall time: the best of ``repeat`` runs)."""
-    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths, variable_orders
 
     base = Scenario(wiring="tau", t_end=t_end, native=kind.native)
     ref, _ = reference(base.with_options(step=GRID / 10, record_every=10))
@@ -97,7 +97,8 @@ def derivative_rows(kind, fmu_dir, t_end, tol, repeat):
     rows = []
     for order in (1, 2):
         for derivatives in (False, True):
-            control = StepControl(tol, order=order, held=("controller",), derivatives=derivatives)
+            control = StepControl(tol, order=order, held=("controller",), derivatives=derivatives,
+                                  variable_orders=variable_orders)
             results = [simulate(scenario.setup.system, paths, GRID, t_end, 1, control=control)
                        for _ in range(repeat)]
             result, stats = results[0], results[0].step_control

@@ -336,6 +336,7 @@ SCENARIO_ONLY = ("species", "coefficients", "controller", "objective", "pid_gain
 
 def _run_system(args, solver):
     """``run SYSTEM.toml|SYSTEM.ssp``: any system of FMUs from a file (hoverfmu.cosim.master.system_files)."""
+    from hoverfmu.cosim.hover.fmu_store import variable_orders
     from hoverfmu.cosim.hover.results import summary_of, write_system_run
     from hoverfmu.cosim.master.execution import simulate, step_count
     from hoverfmu.cosim.master.slave import FmuCallError
@@ -351,7 +352,8 @@ def _run_system(args, solver):
                          args.tolerance, args.tolerance_derivatives) as loaded:
             progress = _progress(step_count(loaded.t_end, loaded.step))
             control = None if loaded.tolerance is None else StepControl(loaded.tolerance,
-                                                                        derivatives=loaded.tolerance_derivatives)
+                                                                        derivatives=loaded.tolerance_derivatives,
+                                                                        variable_orders=variable_orders)
             result = simulate(loaded.system, loaded.fmu_paths, loaded.step, loaded.t_end, loaded.record_every,
                               progress, control=control)
             summary = summary_of(result, loaded)

@@ -154,14 +154,14 @@ def assert_same_adaptive_run(python, compiled_):
 def test_the_compiled_adaptive_loop_gives_the_python_loops_run(native_fmu_dir, case, monkeypatch):
     """The extrapolation estimate in C (compiled_loop.c, hv_master_adaptive): the same trace, step statistics,
     outcome and progress points, bit for bit, as hoverfmu.cosim.master.execution.AdaptiveLoop in Python."""
-    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths, variable_orders
     from hoverfmu.cosim.master.step_control import StepControl
 
     spec = ADAPTIVE_CASES[case]
     scenario = Scenario(native=True, **spec["scenario"])
     paths = fmu_paths(native_fmu_dir, scenario.setup.models, scenario.kind)
     control = StepControl(spec["tolerance"], order=spec["order"], held=("controller",),  # as hover.api.run
-                          derivatives=spec.get("derivatives", False))
+                          derivatives=spec.get("derivatives", False), variable_orders=variable_orders)
     python, compiled_ = both_adaptive_loops(scenario.setup.system, paths, scenario.step, scenario.t_end, control,
                                             scenario.record_every, monkeypatch)
     assert_same_adaptive_run(python, compiled_)
@@ -181,12 +181,12 @@ def test_the_compiled_adaptive_loop_gives_the_python_loops_run(native_fmu_dir, c
 def test_the_compiled_adaptive_loop_with_fmi3_output_derivatives_gives_the_python_loops_run(native3_fmu_dir,
                                                                                          monkeypatch):
     """FMI 3.0: fmi3GetOutputDerivatives' values in the extrapolation (no input derivatives in FMI 3.0)."""
-    from hoverfmu.cosim.hover.fmu_store import fmu_paths
+    from hoverfmu.cosim.hover.fmu_store import fmu_paths, variable_orders
     from hoverfmu.cosim.master.step_control import StepControl
 
     scenario = Scenario(fmi=3, wiring="tau", t_end=0.5)
     paths = fmu_paths(native3_fmu_dir, scenario.setup.models, scenario.kind)
-    control = StepControl(1e-4, order=2, held=("controller",), derivatives=True)
+    control = StepControl(1e-4, order=2, held=("controller",), derivatives=True, variable_orders=variable_orders)
     python, compiled_ = both_adaptive_loops(scenario.setup.system, paths, scenario.step, scenario.t_end, control,
                                             1, monkeypatch)
     assert_same_adaptive_run(python, compiled_)

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, cast
 
-from hoverfmu.cosim.hover.fmu_store import fmu_paths
+from hoverfmu.cosim.hover.fmu_store import fmu_paths, variable_orders
 from hoverfmu.cosim.hover.metrics import summarize
 from hoverfmu.cosim.hover.scenario import Scenario
 from hoverfmu.cosim.master.execution import SlavePool, simulate
@@ -36,7 +36,8 @@ def run(scenario: Scenario, fmu_dir: str | Path | None = None, progress: Callabl
     # hoverfmu's controllers extrapolate their sensed input over the step themselves: theirs is held as it is
     held = ("controller",) if scenario.controller_fmu is None else ()
     control = None if scenario.tolerance is None else StepControl(scenario.tolerance, held=held,
-                                                                  derivatives=scenario.tolerance_derivatives)
+                                                                  derivatives=scenario.tolerance_derivatives,
+                                                                  variable_orders=variable_orders)
     result = simulate(setup.system, paths, step, scenario.t_end, scenario.record_every, progress, pool,
                       control=control)
     summary = summarize(result, setup)

@@ -123,3 +123,14 @@ def fmu_paths(directory=None, names=tuple(MODELS), kind=FmuKind.PYTHONFMU):
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     return {name: folder / f"{name}.fmu" for name in names}
+
+
+def variable_orders(description):
+    """{variable: the highest time derivative it gives or follows} of one of hoverfmu's FMUs, from the variable
+    table it was built from (``Var.derivatives``: output by output what its maxOutputDerivativeOrder and
+    canInterpolateInputs say for the whole FMU), else None: the master's StepControl.variable_orders."""
+    from hoverfmu.fmus.models import ALL_MODELS, model_class
+
+    if not (description.generationTool or "").startswith("hoverfmu") or description.modelName not in ALL_MODELS:
+        return None
+    return {var.name: var.derivatives for var in model_class(description.modelName).VARIABLES}

@@ -295,7 +295,7 @@ class AdaptiveLoop:
         self.savers = [slave.prepared_save_state() for slave in ordered] if self.doubling else []
         self.restorers = [slave.restore_state for slave in ordered] if self.doubling else []
         self.inputs = InputExtrapolation(algorithm.links, slaves, algorithm.row, control.order, control.held,
-                                         control.derivatives)
+                                         control.derivatives, control.variable_orders)
         # the coupling signals (every connection's Float sources), else the recorded Float columns: a recorded
         # column that starts at 0 and stays tiny (J = z^2) would ask for ever shorter steps relative to itself
         coupled = [i for link in algorithm.links if carries_scalars_plainly(link)

@@ -26,8 +26,10 @@ the estimate meets the tolerance; measured errors 0.3 to 1.2 times it: docs/mast
 step*).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from math import ceil, isfinite
+from typing import Any
 
 from hoverfmu.fmus.errors import InputError
 
@@ -72,6 +74,10 @@ class StepControl:
     the target can interpolate (:func:`interpolates`; FMI 2.0 only), else the mean over the step of the source's
     Taylor polynomial (order 2 without a second derivative: the Hermite parabola through the last point).  Off by
     default: on the tau wiring they cost more than they save (docs/master.md, *A tolerance instead of a step*).
+    ``variable_orders``: a function of an FMU's model description that gives, for an FMU whose exporter says so
+    variable by variable, {variable name: the highest derivative it gives (an output) or follows (an input)}, else
+    None (the FMU's maxOutputDerivativeOrder and canInterpolateInputs then hold for all its variables); the
+    ``hover`` layer passes hoverfmu's variable tables (:func:`hoverfmu.cosim.hover.fmu_store.variable_orders`).
     """
 
     tolerance: float
@@ -82,6 +88,7 @@ class StepControl:
     initial_step: float | None = None
     held: tuple = ()
     derivatives: bool = False
+    variable_orders: Callable[[Any], dict | None] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "tolerance", check_tolerance(self.tolerance))
@@ -160,35 +167,28 @@ def _co_simulation(slave):
         and slave.description.coSimulation is not None
 
 
-def _hoverfmu_table(slave):
-    """{variable: Var.derivatives} of one of hoverfmu's FMUs (the table it is built from, which says output by
-    output what maxOutputDerivativeOrder and canInterpolateInputs say for the whole FMU), or None."""
-    from hoverfmu.fmus.models import ALL_MODELS, model_class
-
-    name = slave.description.modelName
-    if not slave.from_hoverfmu or name not in ALL_MODELS:
-        return None
-    return {var.name: var.derivatives for var in model_class(name).VARIABLES}
+def _variable_orders(slave, orders):
+    return None if orders is None else orders(slave.description)
 
 
-def output_derivative_order(slave, name):
+def output_derivative_order(slave, name, orders=None):
     """The highest time derivative of output ``name`` a Co-Simulation slave gives at a communication point:
-    its maxOutputDerivativeOrder (FMI 2.0 and 3.0 declare one for every output), for hoverfmu's FMUs no more
-    than their table declares for that output; 0 for a Model Exchange slave."""
+    its maxOutputDerivativeOrder (FMI 2.0 and 3.0 declare one for every output), no more than ``orders``
+    (:attr:`StepControl.variable_orders`) gives for that output; 0 for a Model Exchange slave."""
     if not _co_simulation(slave):
         return 0
     declared = slave.description.coSimulation.maxOutputDerivativeOrder or 0
-    table = _hoverfmu_table(slave)
+    table = _variable_orders(slave, orders)
     return declared if table is None else min(declared, table.get(name, 0))
 
 
-def interpolates(slave, name):
+def interpolates(slave, name, orders=None):
     """Whether input ``name`` of a slave follows the first derivative set by fmi2SetRealInputDerivatives over
-    the next step: an FMI 2.0 Co-Simulation FMU with canInterpolateInputs (for hoverfmu's FMUs, an input
-    their table declares so; FMI 3.0 has no input derivatives)."""
+    the next step: an FMI 2.0 Co-Simulation FMU with canInterpolateInputs (and where ``orders`` gives the FMU's
+    variables, an input it gives so; FMI 3.0 has no input derivatives)."""
     if not _co_simulation(slave) or slave.fmi != 2 or not slave.description.coSimulation.canInterpolateInputs:
         return False
-    table = _hoverfmu_table(slave)
+    table = _variable_orders(slave, orders)
     return table is None or table.get(name, 0) >= 1
 
 
@@ -211,10 +211,10 @@ class InputExtrapolation:
     (after the exchange, whose plain sets it overrides), :meth:`residual` at the point after.
     """
 
-    def __init__(self, links, slaves, row, order, held=(), derivatives=False):
+    def __init__(self, links, slaves, row, order, held=(), derivatives=False, orders=None):
         import ctypes
 
-        self.order, self._row, self.groups = order, row, []
+        self.order, self._row, self.groups, self._orders = order, row, [], orders
         derived = []  # per extrapolated connection: (link, its position), for the derivatives below
         for link in links:
             target = slaves[link.target]
@@ -228,8 +228,9 @@ class InputExtrapolation:
                 continue
             positions = range(len(link.sources))
             if link.target in held:  # set as they are; with derivatives, those it interpolates get theirs too
-                positions = [j for j in positions if derivatives and interpolates(target, link.target_names[j])
-                             and output_derivative_order(slaves[link.source], link.source_names[j]) >= 1]
+                positions = [j for j in positions if derivatives
+                             and interpolates(target, link.target_names[j], orders)
+                             and output_derivative_order(slaves[link.source], link.source_names[j], orders) >= 1]
                 if not positions:
                     continue
             names = [link.target_names[j] for j in positions]
@@ -254,7 +255,7 @@ class InputExtrapolation:
         self.first, self.second, self.interpolated = [-1] * n, [-1] * n, [False] * n
         for i, (link, j) in enumerate(connections):
             source, name = slaves[link.source], link.source_names[j]
-            highest = min(output_derivative_order(source, name), self.order)
+            highest = min(output_derivative_order(source, name, self._orders), self.order)
             for order in range(1, highest + 1):
                 pairs = wanted.setdefault(link.source, [])
                 if (name, order) not in pairs:
@@ -275,7 +276,8 @@ class InputExtrapolation:
             name = link.source_names[j]
             self.first[i] = place.get((link.source, (name, 1)), -1)
             self.second[i] = place.get((link.source, (name, 2)), -1)
-            self.interpolated[i] = self.first[i] >= 0 and interpolates(slaves[link.target], link.target_names[j])
+            self.interpolated[i] = self.first[i] >= 0 and interpolates(slaves[link.target], link.target_names[j],
+                                                                       self._orders)
         self.derived = [i for i in range(n) if self.first[i] >= 0]
         if not connections:
             return

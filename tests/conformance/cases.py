@@ -1015,18 +1015,22 @@ def functions_the_fmu_does_not_provide(t):
     t.call("fmi2GetDirectionalDerivative", c, vrs(0), 1, vrs(0), 1, v, real_buffer(1), expect="refused",
            mentions="providesDirectionalDerivative")
     t.call("fmi2Reset", c, expect="ok")
-    inputs = t.fmu.of("input", "Real") or t.fmu.of("parameter", "Real")
-    t.call("fmi2SetRealInputDerivatives", c, vrs(inputs[0].vr), 1, integers(1), v, expect="refused",
-           mentions="canInterpolateInputs")
-    t.call("fmi2Reset", c, expect="ok")
+    # input and output derivatives where the model description declares none (where it does, tests/test_native.py
+    # holds their values and refusals)
+    if not t.fmu.can_interpolate_inputs:
+        inputs = t.fmu.of("input", "Real") or t.fmu.of("parameter", "Real")
+        t.call("fmi2SetRealInputDerivatives", c, vrs(inputs[0].vr), 1, integers(1), v, expect="refused",
+               mentions="canInterpolateInputs")
+        t.call("fmi2Reset", c, expect="ok")
     t.call("fmi2SetRealInputDerivatives", c, None, 0, None, None, expect="ok")
     t.setup(c)
     t.enter(c)
     t.exit(c)
     t.step(c, 0.0, 2e-3)
-    outputs = t.fmu.of("output", "Real")
-    t.call("fmi2GetRealOutputDerivatives", c, vrs(outputs[0].vr), 1, integers(1), real_buffer(1),
-           expect="refused", mentions="maxOutputDerivativeOrder")
+    if not t.fmu.max_output_derivative_order:
+        outputs = t.fmu.of("output", "Real")
+        t.call("fmi2GetRealOutputDerivatives", c, vrs(outputs[0].vr), 1, integers(1), real_buffer(1),
+               expect="refused", mentions="maxOutputDerivativeOrder")
     t.call("fmi2CancelStep", c, expect="refused", mentions="fmi2CancelStep")
     t.free(c)
 

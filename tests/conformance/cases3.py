@@ -547,6 +547,8 @@ def functions_the_fmu_does_not_provide(t):
     no value reference and fmi3EvaluateDiscreteStates in Event Mode are fmi3OK; Co-Simulation has no Event Mode."""
     c = t.initialized()
     for function, cause in NOT_PROVIDED_MESSAGES.items():
+        if function == "fmi3GetOutputDerivatives" and t.fmu.max_output_derivative_order:
+            cause = "not an output"  # an FMU that gives derivatives refuses them of its first variable, a parameter
         t.call(function, c, *not_provided_arguments(function, 1), expect="refused", mentions=cause)
         t.reinitialize(c)
     t.call("fmi3GetOutputDerivatives", c, *not_provided_arguments("fmi3GetOutputDerivatives", 0), expect="ok")

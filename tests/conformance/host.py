@@ -116,6 +116,8 @@ class Fmu:
         self.version = int(description.fmiVersion.split(".")[0])
         self.guid = description.guid
         self.model_exchange = description.modelExchange is not None
+        self.max_output_derivative_order = description.coSimulation.maxOutputDerivativeOrder or 0
+        self.can_interpolate_inputs = bool(description.coSimulation.canInterpolateInputs)
         declared = {v.name: v for v in model_class(name).VARIABLES}
         self.variables = [Variable(v.valueReference, v.name, FMI3_TYPES.get(v.type, v.type), v.causality,
                                    declared[v.name].start if v.name in declared else None,
