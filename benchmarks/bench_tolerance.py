@@ -33,6 +33,7 @@ import argparse
 import sys
 import tempfile
 import time
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -57,11 +58,18 @@ def relative_error(z, z_ref):
     return float(np.max(np.abs(z - z_ref)) / np.max(np.abs(z_ref)))
 
 
+@lru_cache
+def tau_reference(native, t_end):
+    """z of the tau-wired loop over ``t_end`` s by the reference solver, on the comparison's grid (solved once per
+    length: the headline and the derivatives' runs share it)."""
+    ref, _ = reference(Scenario(wiring="tau", t_end=t_end, native=native, step=GRID / 10, record_every=10))
+    return ref.column("z")
+
+
 def insect_rows(kind, fmu_dir, t_end, tolerances, doubling_tolerance):
     """[(label, steps, rejected, smallest, largest, error, wall s)] of the tau-wired loop."""
     base = Scenario(wiring="tau", t_end=t_end, native=kind.native)
-    ref, _ = reference(base.with_options(step=GRID / 10, record_every=10))
-    z_ref = ref.column("z")
+    z_ref = tau_reference(kind.native, t_end)
     rows = []
     # untimed: a process's first run compiles the master loop into the build cache (when its source changed)
     run(base.with_options(t_end=GRID, step=FIXED_STEP), fmu_dir)
@@ -89,10 +97,8 @@ def derivative_rows(kind, fmu_dir, t_end, tol, repeat):
     orders 1 and 2, each without and with the derivatives (the wall time: the best of ``repeat`` runs)."""
     from hoverfmu.cosim.hover.fmu_store import fmu_paths, variable_orders
 
-    base = Scenario(wiring="tau", t_end=t_end, native=kind.native)
-    ref, _ = reference(base.with_options(step=GRID / 10, record_every=10))
-    z_ref = ref.column("z")
-    scenario = base.with_options(step=GRID, record_every=1, tolerance=tol)
+    z_ref = tau_reference(kind.native, t_end)
+    scenario = Scenario(wiring="tau", t_end=t_end, native=kind.native, step=GRID, record_every=1, tolerance=tol)
     paths = fmu_paths(fmu_dir, scenario.setup.models, scenario.kind)
     rows = []
     for order in (1, 2):

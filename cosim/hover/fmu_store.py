@@ -22,7 +22,7 @@ from hoverfmu.cosim.hover.scenario import ScenarioError
 from hoverfmu.fmus.compiler import CompileError, cache_root, find_compiler, kind_platforms, missing_reason
 from hoverfmu.fmus.errors import FmuNotFoundError
 from hoverfmu.fmus.kinds import FmuKind
-from hoverfmu.fmus.models import FMUS_DIR, MODELS
+from hoverfmu.fmus.models import ALL_MODELS, FMUS_DIR, MODELS, model_class
 
 PACKED = ("*.py", "*.c", "*.h", "*.md", "*.csv")
 """Every kind of file the build puts into an FMU."""
@@ -125,12 +125,11 @@ def fmu_paths(directory=None, names=tuple(MODELS), kind=FmuKind.PYTHONFMU):
     return {name: folder / f"{name}.fmu" for name in names}
 
 
-def variable_orders(description):
-    """{variable: the highest time derivative it gives or follows} of one of hoverfmu's FMUs, from the variable
-    table it was built from (``Var.derivatives``: output by output what its maxOutputDerivativeOrder and
+def variable_orders(slave):
+    """{variable: the highest time derivative it gives or follows} of a slave of one of hoverfmu's FMUs, from the
+    variable table it was built from (``Var.derivatives``: output by output what its maxOutputDerivativeOrder and
     canInterpolateInputs say for the whole FMU), else None: the master's StepControl.variable_orders."""
-    from hoverfmu.fmus.models import ALL_MODELS, model_class
-
-    if not (description.generationTool or "").startswith("hoverfmu") or description.modelName not in ALL_MODELS:
+    name = slave.description.modelName
+    if not slave.from_hoverfmu or name not in ALL_MODELS:
         return None
-    return {var.name: var.derivatives for var in model_class(description.modelName).VARIABLES}
+    return {var.name: var.derivatives for var in model_class(name).VARIABLES}

@@ -74,10 +74,10 @@ class StepControl:
     the target can interpolate (:func:`interpolates`; FMI 2.0 only), else the mean over the step of the source's
     Taylor polynomial (order 2 without a second derivative: the Hermite parabola through the last point).  Off by
     default: on the tau wiring they cost more than they save (docs/master.md, *A tolerance instead of a step*).
-    ``variable_orders``: a function of an FMU's model description that gives, for an FMU whose exporter says so
-    variable by variable, {variable name: the highest derivative it gives (an output) or follows (an input)}, else
-    None (the FMU's maxOutputDerivativeOrder and canInterpolateInputs then hold for all its variables); the
-    ``hover`` layer passes hoverfmu's variable tables (:func:`hoverfmu.cosim.hover.fmu_store.variable_orders`).
+    ``variable_orders``: a function of a slave that gives, for an FMU whose exporter says so variable by variable,
+    {variable name: the highest derivative it gives (an output) or follows (an input)}, else None (the FMU's
+    maxOutputDerivativeOrder and canInterpolateInputs then hold for all its variables); the ``hover`` layer
+    passes hoverfmu's variable tables (:func:`hoverfmu.cosim.hover.fmu_store.variable_orders`).
     """
 
     tolerance: float
@@ -168,7 +168,7 @@ def _co_simulation(slave):
 
 
 def _variable_orders(slave, orders):
-    return None if orders is None else orders(slave.description)
+    return None if orders is None else orders(slave)
 
 
 def output_derivative_order(slave, name, orders=None):
