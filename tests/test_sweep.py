@@ -166,6 +166,38 @@ def test_store_refuses_other_fmus_and_a_second_writer(tmp_path):
     ResultStore(tmp_path / "out").open("a" * 16, {})  # the lock was released
 
 
+def test_an_interrupt_inside_add_loses_no_run_the_journal_holds(tmp_path, monkeypatch):
+    """SIGINT raises KeyboardInterrupt at any bytecode of add(); whatever the journal holds then must reach a
+    part when the sweep closes the store, which deletes the journal."""
+    from hoverfmu.cosim.studies import store as store_module
+
+    def record(i):
+        return store_module.make_record(f"{i:016x}", {"species": "hawkmoth", "w0": 0.1 * i},
+                                        {"summary": {"status": "ok", "final_z": float(i)}}, "a" * 16)
+
+    real_row, calls = store_module.table_row, []
+
+    def interrupted_row(rec):
+        calls.append(rec["id"])
+        if len(calls) == 4:  # the second record of the second batch
+            raise KeyboardInterrupt
+        return real_row(rec)
+
+    out = tmp_path / "out"
+    store = ResultStore(out)
+    store.open("a" * 16, {})
+    monkeypatch.setattr(store_module, "table_row", interrupted_row)
+    store.add([record(1), record(2)])
+    with pytest.raises(KeyboardInterrupt):
+        store.add([record(3), record(4)])
+    lines = [line for path in (out / "journal").glob("*.jsonl") for line in path.read_text().split()]
+    in_journal = {json.loads(line)["id"] for line in lines}
+    store.close()
+    assert {f"{i:016x}" for i in (1, 2)} <= in_journal
+    assert not list((out / "journal").glob("*.jsonl"))
+    assert in_journal <= set(finished(out)) == set(store.statuses)
+
+
 def test_small_sweep_on_two_workers(tmp_path, client, fmu_hash, fmu_dir):
     sweep = load_sweep(write(tmp_path / "s.toml", SWEEP))
     out = tmp_path / "out"

@@ -458,11 +458,12 @@ class ResultStore:
             self.journal_dir.mkdir(exist_ok=True)
             self._journal = open(self.journal_dir / f"{self._sequence + 1:06d}.jsonl", "a")
             self._journal_opened = time.monotonic()
+        # pending before the journal: a SIGINT between the two must not leave a record in the journal that
+        # the commit (which deletes the journal) leaves out
+        self._pending.extend([table_row(record) for record in records])
+        self.statuses.update((record["id"], record["status"]) for record in records)
         self._journal.write("".join(json.dumps(r, separators=(",", ":")) + "\n" for r in records))
         self._journal.flush()  # in the kernel now: a SIGKILL of this process keeps it
-        for record in records:
-            self._pending.append(table_row(record))
-            self.statuses[record["id"]] = record["status"]
         if len(self._pending) >= PART_ROWS or time.monotonic() - self._journal_opened >= PART_EVERY_S:
             self.commit()
 
