@@ -29,13 +29,22 @@ out="$(mkdir -p "$target" && cd "$target" && pwd)"
 load() { cut -d' ' -f1-3 /proc/loadavg; }
 "$bin/python" -m dask scheduler --scheduler-file "$out/scheduler.json" --port 0 --no-dashboard \
     > "$out/scheduler.log" 2>&1 &
-pids=($!)
-trap 'kill "${pids[@]}" 2>/dev/null || true' EXIT
+scheduler=$!
+workers=()
+# the workers first, then the scheduler: a worker whose scheduler goes with it spends its shutdown retrying
+# the connection until its nanny kills it, and a killed worker leaves its unpacked FMUs in the temporary folder
+stop() {
+    kill "${workers[@]}" 2>/dev/null || true
+    wait "${workers[@]}" 2>/dev/null || true
+    kill "$scheduler" 2>/dev/null || true
+    wait "$scheduler" 2>/dev/null || true
+}
+trap stop EXIT
 until grep -q address "$out/scheduler.json" 2>/dev/null; do sleep 0.2; done
 address=$("$bin/python" -c "import json, sys; print(json.load(open(sys.argv[1]))['address'])" "$out/scheduler.json")
 for n in 1 2; do
     "$bin/python" -m dask worker "$address" --nthreads 1 --no-dashboard --name "w$n" > "$out/worker$n.log" 2>&1 &
-    pids+=($!)
+    workers+=($!)
 done
 start=$(date +%s)
 total_cpu=0
