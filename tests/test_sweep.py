@@ -2,6 +2,7 @@
 
 import csv
 import json
+import logging
 import signal
 import subprocess
 import sys
@@ -196,6 +197,22 @@ def test_an_interrupt_inside_add_loses_no_run_the_journal_holds(tmp_path, monkey
     assert {f"{i:016x}" for i in (1, 2)} <= in_journal
     assert not list((out / "journal").glob("*.jsonl"))
     assert in_journal <= set(finished(out)) == set(store.statuses)
+
+
+def _stream_handler_levels():
+    """The levels of the stream handlers a distributed.worker record passes through in this process."""
+    logger, levels = logging.getLogger("distributed.worker"), []
+    while logger:
+        levels += [h.level for h in logger.handlers if isinstance(h, logging.StreamHandler)]
+        logger = logger.parent if logger.propagate else None
+    return levels
+
+
+def test_the_local_cluster_s_workers_print_only_critical_records(client):
+    """As a LocalCluster closes, a worker's heartbeat can meet the scheduler's closed stream and print an ERROR
+    with a traceback after a sweep that went well: open_client's workers print nothing below CRITICAL."""
+    for levels in client.run(_stream_handler_levels).values():
+        assert levels and min(levels) == logging.CRITICAL
 
 
 def test_small_sweep_on_two_workers(tmp_path, client, fmu_hash, fmu_dir):

@@ -68,9 +68,11 @@ def open_client(workers=None, scheduler=None):
             _close_quietly(client)
         return
     # the dashboard on a free port of loopback: None does not turn it off, and a second cluster on the
-    # machine would find 8787 taken (a warning on every start)
+    # machine would find 8787 taken (a warning on every start).  Logs below CRITICAL are silenced: as the
+    # cluster closes, a worker's heartbeat can meet the scheduler's closed stream and log an ERROR with a
+    # traceback after a sweep that went well (dask/distributed#7105); what fails in a run is in its record
     cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                           dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
     try:
         with Client(cluster) as client:
             yield client
