@@ -202,6 +202,7 @@ def _make_parser():
     sweep.add_argument("--csv", action="store_true", default=None,
                        help="also write results.csv for a store of more than 10^4 runs (smaller ones always have it)")
     _tolerance_option(sweep)
+    _derivatives_option(sweep)
     _cluster_options(sweep)
     convert = commands.add_parser("convert-store",
                                   help="bring a sweep store of an older hoverfmu to the current format")
@@ -260,6 +261,7 @@ def _verification_commands(commands):
                         help="communication step, s (default: each trace's, 2e-3 ES and open loop, 2.5e-4 PID "
                              "and the diverging loop)")
     _tolerance_option(verify)
+    _derivatives_option(verify)
     verify.add_argument("--convergence", action="store_true",
                         help="errors at steps h, h/2, h/4, h/8 and the observed order (default scenario: "
                              "hawkmoth_es_z2_w0_0.2)")
@@ -469,7 +471,7 @@ def _sweep(args):
     from hoverfmu.cosim.studies.sweep import summary_lines
 
     try:
-        overrides = {name: getattr(args, name) for name in ("native", "fmi", "tolerance")
+        overrides = {name: getattr(args, name) for name in ("native", "fmi", "tolerance", "tolerance_derivatives")
                      if getattr(args, name) is not None}
         sweep, report = run_sweep(args.sweep_file, args.out, _cluster(args), args.keep_traces, args.csv,
                                   overrides=overrides)
@@ -594,6 +596,8 @@ def _verify(args):
 
     if args.tolerance is not None and (args.fmu is not None or args.convergence):
         raise UsageError("--tolerance goes with --scenario or --all (the stored traces, each on its step's grid)")
+    if args.tolerance_derivatives and args.tolerance is None:
+        raise UsageError("--tolerance-derivatives goes with --tolerance (the adaptive step's input extrapolation)")
     if args.fmu is not None:
         return _verify_fmu(args)
     if args.reference is not None or args.input is not None or args.rtol is not None or args.atol is not None:
@@ -628,10 +632,13 @@ def _verify(args):
                                  for name, value in args.param}}
     elif args.connect or args.param:
         raise UsageError("--connect and --param go with --controller-fmu FILE.fmu")
-    results = verify.verify(names, step, folder, args.fmu_dir, kind, controller, args.tolerance)
+    results = verify.verify(names, step, folder, args.fmu_dir, kind, controller, args.tolerance,
+                            bool(args.tolerance_derivatives))
     label = kind.label
     if args.tolerance is not None:
         label += f", adaptive step, tolerance {args.tolerance:g}"
+        if args.tolerance_derivatives:
+            label += ", with the FMUs' derivatives"
     if controller is not None:
         label += f", controller {args.controller_fmu.name}"
     print(verify.table(results, step, label))

@@ -126,7 +126,8 @@ def test_bad_sweep_file_exits_2_with_one_line_and_writes_nothing(tmp_path, capsy
 
 
 @pytest.mark.parametrize("arguments", [["missing.toml"], ["{sweep}", "--workers", "0"],
-                                       ["{sweep}", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]])
+                                       ["{sweep}", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+                                       ["{sweep}", "--tolerance-derivatives"]])
 def test_bad_sweep_arguments(tmp_path, capsys, arguments):
     sweep = write(tmp_path / "s.toml", SWEEP)
     out = tmp_path / "out"
@@ -347,6 +348,22 @@ def test_a_sweep_with_fmi3_gives_the_native_fmi2_results(tmp_path, client, nativ
                  "--out", str(bad)]) == 2
     error = capsys.readouterr().err
     assert "is an FMI 2.0 FMU; FMI 3.0 FMUs are asked for" in error and error.count("\n") == 1 and not bad.exists()
+
+
+def test_a_sweep_with_a_tolerance_and_derivatives_runs_what_run_runs(tmp_path, client, native_fmu_dir):
+    """--tolerance and --tolerance-derivatives reach every run of a sweep: each record is the adaptive run
+    with the FMUs' derivatives, its summary that of the same scenario run directly."""
+    sweep = write(tmp_path / "s.toml", "[base]\nt_end = 0.2\nwiring = 'tau'\nnative = true\n[grid]\nw0 = [0.1, 0.2]\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--tolerance", "1e-3", "--tolerance-derivatives", "--scheduler",
+                 client.scheduler.address, "--fmu-dir", str(native_fmu_dir), "--out", str(out)]) == 0
+    records = list(read_records(out))
+    assert len(records) == 2
+    for record in records:
+        scenario = Scenario(**record["scenario"])
+        assert scenario.tolerance == 1e-3 and scenario.tolerance_derivatives and record["status"] == "ok"
+        _, direct = run(scenario, native_fmu_dir)
+        assert all(record["summary"][k] == direct[k] for k in ("final_z", "peak_z", "steps"))
 
 
 # --- killed mid-sweep --------------------------------------------------------------------------------

@@ -65,7 +65,16 @@ def test_verify_with_a_tolerance_passes_on_the_traces_grid_and_bad_ones_are_exit
     assert main(common + ["--tolerance", "1e-4"]) == 0
     out = capsys.readouterr().out
     assert "adaptive step, tolerance 0.0001" in out and "1 of 1 scenarios pass" in out
-    for bad in (["--tolerance", "0"], ["--tolerance", "inf"], ["--tolerance", "1e-4", "--convergence"]):
+    assert main(common + ["--tolerance", "1e-4", "--tolerance-derivatives"]) == 0
+    with_derivatives = capsys.readouterr().out
+    assert "tolerance 0.0001, with the FMUs' derivatives" in with_derivatives
+    assert "1 of 1 scenarios pass" in with_derivatives
+
+    def row(text):
+        return next(line for line in text.splitlines() if line.startswith(SHORT))
+    assert row(with_derivatives) != row(out)  # they reached the run
+    for bad in (["--tolerance", "0"], ["--tolerance", "inf"], ["--tolerance", "1e-4", "--convergence"],
+                ["--tolerance-derivatives"]):
         assert main(common + bad) == 2
         one_line_error(capsys)
 

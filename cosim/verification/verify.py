@@ -162,17 +162,19 @@ def with_controller(scenario, controller):
     return Scenario(**options)
 
 
-def cosimulate(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None):
+def cosimulate(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None,
+               derivatives=False):
     """(t, z, w) of the co-simulation of a trace's scenario at ``step`` with the FMUs of ``kind``;
     ``controller``: a controller FMU in place of the scenario's, :func:`with_controller`), on the common
     grid; :class:`Diverged` when the run diverged.  ``tolerance``: the master's adaptive step
-    (hoverfmu.cosim.master.step_control) within ``step``, which stays the recorded grid."""
+    (hoverfmu.cosim.master.step_control) within ``step``, which stays the recorded grid; ``derivatives``
+    (with ``tolerance``): its input extrapolation with the FMUs' derivatives (Scenario.tolerance_derivatives)."""
     from hoverfmu.cosim.hover.api import run
 
     every, _ = grid_ratio(step)
     scenario = trace.scenario.with_options(step=step, record_every=every, native=kind.native, fmi=kind.fmi)
     if tolerance is not None:
-        scenario = scenario.with_options(tolerance=tolerance)
+        scenario = scenario.with_options(tolerance=tolerance, tolerance_derivatives=derivatives)
     if controller is not None:
         scenario = with_controller(scenario, controller)
     result, summary = run(scenario, fmu_dir)
@@ -193,7 +195,8 @@ def default_step(trace):
     return trace.scenario.step
 
 
-def verify_one(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None):
+def verify_one(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None,
+               derivatives=False):
     """(name, checks, note) of one stored trace.
 
     ``step`` None: the step of the trace's scenario.  A run that diverges fails every check, unless
@@ -202,7 +205,7 @@ def verify_one(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=Non
     where the trace does fails every check."""
     step = default_step(trace) if step is None else step
     try:
-        signals = cosimulate(trace, step, fmu_dir, kind, controller, tolerance)
+        signals = cosimulate(trace, step, fmu_dir, kind, controller, tolerance, derivatives)
     except Diverged as error:
         if error.terminated_at_s is not None:  # the stored trace goes on: nothing to compare it with
             return trace.name, failed_checks(), (f"co-simulation terminated at {error.terminated_at_s:.6g} s "
@@ -222,11 +225,13 @@ def verify_one(trace, step, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=Non
     return trace.name, compare(trace, *signals), ""
 
 
-def verify(names, step, folder=TRACES_DIR, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None):
+def verify(names, step, folder=TRACES_DIR, fmu_dir=None, kind=FmuKind.PYTHONFMU, controller=None, tolerance=None,
+           derivatives=False):
     """[(name, [Check, ...], note)] for the stored traces ``names`` at communication step ``step``
     (None: each at its controller's default step), with the FMUs of ``kind``, and
     ``controller`` (:func:`with_controller`) in place of the scenarios' controllers when given;
-    ``tolerance``: each run with the master's adaptive step, recorded at ``step``."""
+    ``tolerance``: each run with the master's adaptive step, recorded at ``step``; ``derivatives``: with the
+    FMUs' derivatives in its input extrapolation."""
     if step is not None:
         grid_ratio(step)  # reject a bad step before any run
     traces = [load(name, folder) for name in names]
@@ -235,7 +240,9 @@ def verify(names, step, folder=TRACES_DIR, fmu_dir=None, kind=FmuKind.PYTHONFMU,
             with_controller(trace.scenario, controller)
     if tolerance is not None:
         check_tolerance(tolerance)  # bad input before any run
-    return [verify_one(trace, step, fmu_dir, kind, controller, tolerance) for trace in traces]
+    if derivatives and tolerance is None:
+        raise VerifyError("derivatives go with a tolerance (the adaptive step's input extrapolation)")
+    return [verify_one(trace, step, fmu_dir, kind, controller, tolerance, derivatives) for trace in traces]
 
 
 def load(name, folder=TRACES_DIR):
@@ -254,13 +261,17 @@ def _cell(check):
 
 
 def table(results, step, kind="pythonfmu"):
-    """The verification table as text: one row per scenario, error/tolerance per metric ('!' fails)."""
+    """The verification table as text: one row per scenario, error/tolerance per metric ('!' fails).
+
+    ``kind``: the FMUs' kind, then what else the runs were made with (", adaptive step, ...")."""
     width = max([len(name) for name, _, _ in results] + [8])
     metrics = METRICS + ((DIVERGENCE_METRIC,) if any(c.name == DIVERGENCE_METRIC for _, checks, _ in results
                                                      for c in checks) else ())
     at = ("the traces' steps (2e-3 s ES and open loop, 2.5e-4 s PID and the diverging loop)" if step is None
           else f"step {step:g} s")
-    lines = [f"verify ({kind} FMUs) at {at} against the stored traces; each cell: error / tolerance "
+    kind, _, how = kind.partition(",")
+    runs = f"{kind} FMUs{',' + how if how else ''}"
+    lines = [f"verify ({runs}) at {at} against the stored traces; each cell: error / tolerance "
              "(units of the signal: m, m/s, percentage points, s), '!' marks a failure",
              TOLERANCE_TEXT,
              f"{'scenario':<{width}}  " + " ".join(f"{m:>18} " for m in metrics) + "  result"]
