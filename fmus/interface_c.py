@@ -42,7 +42,9 @@ def header(interface):
              "   model's VARIABLES (fmus/interface_c.py). Do not edit. */",
              "#ifndef HOVERFMU_MODEL_INTERFACE_H", "#define HOVERFMU_MODEL_INTERFACE_H", "",
              f"#define HV_N_VARIABLES {len(interface.variables)}",
-             f"#define HV_N_STATES {len(interface.states)}"]
+             f"#define HV_N_STATES {len(interface.states)}",
+             "/* Co-Simulation's highest output derivative of the table (0: native.c leaves the back end's NULL) */",
+             f"#define HV_MAX_OUTPUT_DERIVATIVE_ORDER {interface.max_output_derivative_order()}"]
     lines += [f"#define VR_{c_identifier(var.name)} {vr}" for vr, (var, _) in enumerate(interface.variables)]
     lines += ["", "/* shared with the Python side (fmus/common/physics.py, blocks.py; fmus/interface_c.py) */",
               f"#define HV_MAX_SUBSTEPS {float(physics.MAX_SUBSTEPS)!r}",

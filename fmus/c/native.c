@@ -333,6 +333,7 @@ static HvStatus set_input_derivatives(void *model, const HvValueReference vr[], 
     return HV_OK;
 }
 
+#if HV_MAX_OUTPUT_DERIVATIVE_ORDER > 0
 static HvStatus get_output_derivatives(void *model, const HvValueReference vr[], size_t nvr, const HvInteger order[],
                                        double value[])
 {
@@ -351,6 +352,9 @@ static HvStatus get_output_derivatives(void *model, const HvValueReference vr[],
     }
     return HV_OK;
 }
+#else /* the table declares no output derivative: the front refuses every request as "not provided" */
+#define get_output_derivatives NULL
+#endif
 
 /* FMI 3.0's Initialization Mode: what the end of the initialization will compute, from the parameters
    and inputs set so far (hv_model_initialize depends on nothing else, so it can run again there). */

@@ -61,8 +61,8 @@ HV_INTERNAL HvStatus hv_model_outputs(HvNative *m);
 /* Model Exchange: the derivatives of the states (hv_model_info.states) at m->time. */
 HV_INTERNAL void hv_model_derivatives(HvNative *m, double dx[]);
 /* Co-Simulation: the order-th time derivative of output vr at m->time into *value, for the outputs and orders
-   the table declares (Var's derivatives; the front refuses any other); a model that declares none returns
-   an error. */
+   the table declares (Var's derivatives; the front refuses any other); only a model whose table declares some
+   (HV_MAX_OUTPUT_DERIVATIVE_ORDER > 0) defines it. */
 HV_INTERNAL HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value);
 
 /* ---- services of native.c for the models ----------------------------------- */

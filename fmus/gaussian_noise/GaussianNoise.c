@@ -137,12 +137,3 @@ void hv_model_derivatives(HvNative *m, double dx[])
     (void)m;
     (void)dx; /* no continuous state */
 }
-
-/* Co-Simulation: the table declares no output derivative, so the front refuses every request first. */
-HvStatus hv_model_output_derivative(HvNative *m, HvValueReference vr, int order, double *value)
-{
-    (void)vr;
-    (void)order;
-    (void)value;
-    return hv_log_error(m->front, "%s: no output derivatives", hv_function(m->front));
-}
