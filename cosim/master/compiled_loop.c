@@ -59,6 +59,13 @@ typedef int (*Fmi3Derivatives)(void *component, const unsigned int *vr, size_t n
 
 typedef void (*AnyFunction)(void); /* any of the above, as stored in a plan */
 
+/* A failed call's result: its status when above Warning, else ERROR_LOGGED + its status (OK or Warning, but
+   an error was logged, or a step ended the simulation, returned early or needs Event Mode); fmi_status
+   gives the status back. */
+#define ERROR_LOGGED 1000
+static int failed(int s) { return s > FMI_WARNING ? s : ERROR_LOGGED + s; }
+static int fmi_status(int result) { return result >= ERROR_LOGGED ? result - ERROR_LOGGED : result; }
+
 typedef struct {
     AnyFunction function;
     void *component;
@@ -182,7 +189,7 @@ static size_t inexact(const Call *c)
     return c->n;
 }
 
-/* One call of the exchange: its status, or -1 - i when the get's value i cannot be used. */
+/* One call of the exchange: 0, failed(its status), or -1 - i when the get's value i cannot be used. */
 static int exchange(const Call *c)
 {
     int s;
@@ -198,7 +205,7 @@ static int exchange(const Call *c)
     s = c->fmi == 3 ? ((Fmi3Values)c->function)(c->component, c->vr, c->n, c->values, c->n)
                     : ((Fmi2Values)c->function)(c->component, c->vr, c->n, c->values);
     if (s > FMI_WARNING || *c->logged_errors)
-        return s > FMI_WARNING ? s : 1000 + s; /* 1000 + s: OK or Warning, but an error was logged */
+        return failed(s);
     if (!c->set) {
         if (c->type != F64) {
             if (c->type == I64 || c->type == U64) {
@@ -216,15 +223,15 @@ static int exchange(const Call *c)
     return 0;
 }
 
-/* One FMU's step from t: 0, its status when > 1, or 1000 + its status when OK or Warning but an error was
-   logged or the step ended the simulation, returned early or needs Event Mode. */
+/* One FMU's step from t: 0, or failed(its status) when it is above Warning, an error was logged or the step
+   ended the simulation, returned early or needs Event Mode. */
 static int step(const Step *st, double t, double h, Plan *p)
 {
     int s;
 
     if (st->fmi == 2) {
         s = ((Fmi2Step)st->function)(st->component, t, h, 1);
-        return s > FMI_WARNING || *st->logged_errors ? (s > FMI_WARNING ? s : 1000 + s) : 0;
+        return s > FMI_WARNING || *st->logged_errors ? failed(s) : 0;
     } else {
         bool event = false, terminate = false, early = false;
         double last = 0.0;
@@ -234,7 +241,7 @@ static int step(const Step *st, double t, double h, Plan *p)
             p->early_return = early;
             p->event_handling_needed = event;
             p->last_successful_time = last;
-            return s > FMI_WARNING ? s : 1000 + s;
+            return failed(s);
         }
         return 0;
     }
@@ -273,7 +280,7 @@ static int exchange_all(Plan *p, size_t *which, int *status)
                 p->element = (size_t)(-1 - s);
                 return VALUE_REJECTED;
             }
-            *status = s >= 1000 ? s - 1000 : s;
+            *status = fmi_status(s);
             return EXCHANGE_FAILED;
         }
     }
@@ -315,7 +322,7 @@ static int step_all(Plan *p, double t, double h, size_t *which, int *status)
         int s = step(&p->steps[i], t, h, p);
         if (s != 0) {
             *which = i;
-            *status = s >= 1000 ? s - 1000 : s;
+            *status = fmi_status(s);
             return STEP_FAILED;
         }
     }
@@ -469,14 +476,14 @@ static void mean_and_end(Adaptive *a, double h)
     }
 }
 
-/* A derivative call: 0, its status when > 1, or 1000 + its status when an error was logged. */
+/* A derivative call: 0, or failed(its status) when it is above Warning or an error was logged. */
 static int derivative_call(const DerivativeCall *c)
 {
     int s = c->fmi == 3 ? ((Fmi3Derivatives)c->function)(c->component, c->vr, c->n, c->order, c->values, c->n)
                         : ((Fmi2Derivatives)c->function)(c->component, c->vr, c->n, c->order, c->values);
 
     if (s > FMI_WARNING || *c->logged_errors)
-        return s > FMI_WARNING ? s : 1000 + s;
+        return failed(s);
     return 0;
 }
 
@@ -518,7 +525,7 @@ static int hold(const Plan *p, Adaptive *a, double h, size_t *which, int *status
     for (k = 0; k < a->n_gets; k++)
         if ((s = derivative_call(&a->gets[k])) != 0) {
             *which = p->n_calls + a->n_groups + k;
-            *status = s >= 1000 ? s - 1000 : s;
+            *status = fmi_status(s);
             return EXCHANGE_FAILED;
         }
     mean_and_end(a, h);
@@ -533,7 +540,7 @@ static int hold(const Plan *p, Adaptive *a, double h, size_t *which, int *status
         s = exchange(c);
         if (s != 0) {
             *which = p->n_calls + g;
-            *status = s >= 1000 ? s - 1000 : s;
+            *status = fmi_status(s);
             return EXCHANGE_FAILED;
         }
     }
@@ -544,7 +551,7 @@ static int hold(const Plan *p, Adaptive *a, double h, size_t *which, int *status
         start += c->n;
         if ((s = derivative_call(c)) != 0) {
             *which = p->n_calls + a->n_groups + a->n_gets + k;
-            *status = s >= 1000 ? s - 1000 : s;
+            *status = fmi_status(s);
             return EXCHANGE_FAILED;
         }
     }
