@@ -71,15 +71,13 @@ class Report:
         from hoverfmu.cosim.studies.sweep import run_id
 
         keys = [run_id(s) for s in scenarios]
-        missing = dict(zip(keys, scenarios))
-        missing = {k: s for k, s in missing.items() if k not in self._traces}
+        missing = {k: s for k, s in zip(keys, scenarios) if k not in self._traces}
         self._traces.update(zip(missing, self.compute([(co_simulate, (s,)) for s in missing.values()])))
         return [self._traces[k] for k in keys]
 
     def run(self, scenario):
         """(RunResult, summary) of one scenario (:meth:`runs`)."""
         return self.runs([scenario])[0]
-
 
     def add(self, title, *paragraphs):
         self.sections.append((title, list(paragraphs)))
